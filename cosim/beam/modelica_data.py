@@ -85,13 +85,24 @@ def _assumed_arguments(arm, beam, params):
     return args
 
 
+def _frequency_text(arm, params):
+    """The model's flexible (free, hub-actuated) frequencies; for assumed modes also those of
+    the shape functions alone (sqrt(K_ii), the pinned-pinned constrained frequencies)."""
+    hz = lambda ws: ", ".join(f"{w / (2 * np.pi):.4f}" for w in ws)
+    if arm.frame == "pinned":
+        return f"Flexible frequencies of this model: {hz(params['omega'])} Hz"
+    w2 = np.sort(np.linalg.eigvals(np.linalg.solve(np.asarray(params["M"]), np.asarray(params["K"]))).real)
+    return (f"Flexible frequencies of this model (eigenvalues of K, M): {hz(np.sqrt(w2[1:]))} Hz; of its "
+            f"pinned-pinned shape functions alone (sqrt(K_ii)): {hz(params['omega'])} Hz")
+
+
 def example_source(name):
     """The Modelica text of example ``name`` (a key of :data:`ARMS`)."""
     arm = ARMS[name]
     beam = arm.fit().beam
     params = modelica_parameters(beam, frame=arm.frame, n_modes=arm.n_modes)
     args = _modal_arguments(params) if arm.frame == "pinned" else _assumed_arguments(arm, beam, params)
-    freqs = ", ".join(f"{w / (2 * np.pi):.4f}" for w in params["omega"])
+    freqs = _frequency_text(arm, params)
     body = ",\n    ".join(args)
     return f'''within FlexArms.Examples;
 model {name} "{arm.description}"
@@ -102,8 +113,7 @@ model {name} "{arm.description}"
     experiment(StopTime=2, Interval=0.001, Tolerance=1e-8),
     Documentation(info="<html><p>{arm.source}.</p><p>Beam: length {beam.length:.6g} m, density
 {beam.density:.6g} kg/m, EI {beam.stiffness:.6g} N m^2, hub {beam.hub_inertia:.6g} kg m^2, tip mass
-{beam.tip_mass:.6g} kg, tip inertia {beam.tip_inertia:.6g} kg m^2. Flexible frequencies of this
-model: {freqs} Hz.</p></html>"));
+{beam.tip_mass:.6g} kg, tip inertia {beam.tip_inertia:.6g} kg m^2. {freqs}.</p></html>"));
 end {name};
 '''
 

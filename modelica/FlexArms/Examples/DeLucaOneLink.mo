@@ -11,6 +11,5 @@ model DeLucaOneLink "De Luca (2000) one-link arm (FLEXARM forearm), pinned frame
     experiment(StopTime=2, Interval=0.001, Tolerance=1e-8),
     Documentation(info="<html><p>De Luca (2000), section 5.1: J0 = 0.3038 kg m^2, omega = 4.7175, 14.3949, 26.9193 Hz; beam of fit_deluca() (linear density 2.0825 kg/m, l = 0.7 m).</p><p>Beam: length 0.7 m, density
 2.0825 kg/m, EI 2.56685 N m^2, hub 0.000617822 kg m^2, tip mass
-0.131281 kg, tip inertia 0.00075519 kg m^2. Flexible frequencies of this
-model: 4.7175, 14.3949, 26.9193 Hz.</p></html>"));
+0.131281 kg, tip inertia 0.00075519 kg m^2. Flexible frequencies of this model: 4.7175, 14.3949, 26.9193 Hz.</p></html>"));
 end DeLucaOneLink;

@@ -16,6 +16,5 @@ model KwonBookArm "Kwon and Book (1994) arm, 4 pinned-pinned assumed modes (the 
     experiment(StopTime=2, Interval=0.001, Tolerance=1e-8),
     Documentation(info="<html><p>Kwon and Book (1994), section 7: aluminium beam 47 x 1 x 3/16 in, 0.1 lb end mass, 6.6, 16.6, 41.8, 81.9 Hz; hub inertia and EI of fit_kwon_book().</p><p>Beam: length 1.1938 m, density
 0.327822 kg/m, EI 14.574 N m^2, hub 0.0204791 kg m^2, tip mass
-0.0453592 kg, tip inertia 0 kg m^2. Flexible frequencies of this
-model: 5.2539, 14.2561, 38.0550, 78.0201 Hz.</p></html>"));
+0.0453592 kg, tip inertia 0 kg m^2. Flexible frequencies of this model (eigenvalues of K, M): 6.6271, 16.4550, 41.7923, 82.6084 Hz; of its pinned-pinned shape functions alone (sqrt(K_ii)): 5.2539, 14.2561, 38.0550, 78.0201 Hz.</p></html>"));
 end KwonBookArm;

@@ -16,6 +16,5 @@ model KwonBookArm2 "Kwon and Book (1994) arm, 2 assumed modes (the inverse-dynam
     experiment(StopTime=2, Interval=0.001, Tolerance=1e-8),
     Documentation(info="<html><p>as KwonBookArm, truncated to 2 modes.</p><p>Beam: length 1.1938 m, density
 0.327822 kg/m, EI 14.574 N m^2, hub 0.0204791 kg m^2, tip mass
-0.0453592 kg, tip inertia 0 kg m^2. Flexible frequencies of this
-model: 5.2539, 14.2561 Hz.</p></html>"));
+0.0453592 kg, tip inertia 0 kg m^2. Flexible frequencies of this model (eigenvalues of K, M): 6.6321, 16.5479 Hz; of its pinned-pinned shape functions alone (sqrt(K_ii)): 5.2539, 14.2561 Hz.</p></html>"));
 end KwonBookArm2;

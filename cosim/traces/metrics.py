@@ -64,6 +64,27 @@ def _residual_vibration(data, specs, t_end):
     return worst
 
 
+def _motion_end(data, spec):
+    """T_end as a number, or "torque_end": the first sample after the last non-zero torque (the end
+    of the actuation of an open-loop run; a held torque acts until the next sample)."""
+    value = spec["T_end"]
+    if value != "torque_end":
+        try:
+            return float(value)
+        except (TypeError, ValueError):
+            from cosim.errors import ScenarioError
+            raise ScenarioError(f"[metrics] T_end = {value!r}: a time in s or \"torque_end\"") from None
+    names = spec.get("torque", [])
+    if not names:
+        from cosim.errors import ScenarioError
+        raise ScenarioError('[metrics] T_end = "torque_end" needs the torque signals in [metrics] torque')
+    acting = np.flatnonzero(np.any([_column(data, n) != 0 for n in names], axis=0))
+    t = data["time"]
+    if acting.size == 0:
+        return float(t[0])
+    return float(t[min(acting[-1] + 1, len(t) - 1)])
+
+
 def compute_metrics(data, spec, run):
     """The metrics dictionary.
 
@@ -73,11 +94,12 @@ def compute_metrics(data, spec, run):
         Recorded result, ``time`` first.
     spec : dict
         ``[metrics]`` of the scenario: y, y_d (lists of signal names), deformation (list of names
-        or [a, b] pairs), torque (list of names), T_end.
+        or [a, b] pairs), torque (list of names), T_end (s, or "torque_end": when the torque
+        signals stop acting).
     run : RunResult
     """
     ys, yds = spec["y"], spec["y_d"]
-    t_end = float(spec["T_end"])
+    t_end = _motion_end(data, spec)
     max_err, rms_err = _tracking(data, ys, yds)
     overshoot, settling = _after_motion(data, ys, yds, t_end)
     torques = [np.max(np.abs(_column(data, n))) for n in spec.get("torque", [])]
@@ -87,6 +109,7 @@ def compute_metrics(data, spec, run):
         "overshoot": overshoot,
         "residual_vibration": _residual_vibration(data, spec.get("deformation", []), t_end),
         "settling_time": settling,
+        "T_end": t_end,
         "peak_torque": float(max(torques)) if torques else 0.0,
         "wall_time_s": run.wall_time_s,
         "steps": run.steps,

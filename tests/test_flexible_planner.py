@@ -19,7 +19,9 @@ from cosim.planner.stable_inversion import (InverseSystem, invert_frequency_doma
 from cosim.reports.flexible import FIG10_CASES, fig10_rows, format_table
 from cosim.runner import fmu_path, run_scenario
 from cosim.scenario import SCENARIO_DIR
+from cosim.master.algorithm import RunResult
 from cosim.traces.io import read_csv
+from cosim.traces.metrics import compute_metrics
 
 MOVE_KB = 40 / 47  # 40 in tip move on the 47 in link (48.76 deg)
 
@@ -289,8 +291,15 @@ def test_scenario_gains_and_damping_come_from_the_model(kb2):
             assert plant[f"D[{i},{i}]"] == pytest.approx(2 * 0.01 * np.sqrt(k4[i - 1, i - 1]), rel=1e-12)
 
 
-def test_kb_inverse_open_loop(tmp_path):
-    m = run_scenario("kb_inverse_open_loop", results=tmp_path)
+@pytest.fixture(scope="module")
+def open_loop(tmp_path_factory):
+    """kb_inverse_open_loop and its variants, run once: (metrics, results folder)."""
+    out = tmp_path_factory.mktemp("open_loop")
+    return run_scenario("kb_inverse_open_loop", results=out), out / "kb_inverse_open_loop"
+
+
+def test_kb_inverse_open_loop(open_loop):
+    m, _ = open_loop
     print(f"kb_inverse_open_loop: max tip error {m['max_tracking_error'] / MOVE_KB:.2e} of the move, "
           f"overshoot {m['overshoot']:.2e}, residual vibration {m['residual_vibration']:.3f}")
     assert m["max_tracking_error"] < 0.02 * MOVE_KB and m["overshoot"] < 0.005  # issue 6
@@ -313,30 +322,53 @@ def test_fig10_inverse_cases_beat_step_and_nominal(fig10):
         assert all(x["settling_time"] is None or good["settling_time"] < x["settling_time"] for x in (a, b))
 
 
-def test_open_loop_residual_against_step_pd(fig10, tmp_path):
-    """Issue 6 asks the open-loop residual vibration below 1 % of kb_step_pd's. Measured: about
-    53 %. After the tip stops (T_end) the causal part of the inverse still releases the deflection
-    (Fig. 3, positions 4-5), and the 0.5 % truncation steps excite every mode; with the 4-mode
-    model as the inverse and a 1e-5 truncation (test below) it reaches 1.8e-4. Not reproduced with
-    the paper's 2-mode inverse and 0.5 % rule: the issue stays open. What holds, and is checked:
-    the inverse open loop leaves less residual vibration than the step with joint PD."""
-    rows, _ = fig10
-    m = run_scenario("kb_inverse_open_loop", results=tmp_path)
-    ratio = m["residual_vibration"] / rows["(a) step + joint PD"]["residual_vibration"]
-    print(f"kb_inverse_open_loop residual vibration = {ratio:.3f} of kb_step_pd's (issue goal: < 0.01)")
-    assert ratio < 1.0
+def _step_pd_residual(fig10):
+    return fig10[0]["(a) step + joint PD"]["residual_vibration"]
 
 
-def test_residual_comes_from_truncation_and_model_order(fig10, tmp_path):
-    """The variant inverting the 4-mode model with a 1e-5 truncation leaves a residual (after its
-    post-actuation window) below 1 % of kb_step_pd's: the paper's 0.5 % rule and 2-mode inverse
-    model are what limit the main case."""
-    rows, _ = fig10
-    m = run_scenario("kb_inverse_open_loop", results=tmp_path)["variants"]["four_mode_fine_truncation"]
-    step = rows["(a) step + joint PD"]["residual_vibration"]
-    print(f"four_mode_fine_truncation: residual {m['residual_vibration']:.2e} = "
-          f"{m['residual_vibration'] / step:.2e} of kb_step_pd's; max tip error {m['max_tracking_error'] / MOVE_KB:.1e}")
-    assert m["residual_vibration"] < 0.01 * step
+def test_open_loop_residual_against_step_pd(fig10, open_loop):
+    """Issue 6 asks the open-loop residual vibration below 1 % of kb_step_pd's; the paper's method
+    (2-mode inverse, torque cut by the 0.5 % rule) does not reach it. After the tip stops
+    (T_end = 0.9 s) the causal part still releases the deflection for 0.06 s: designed motion,
+    counted by the metric (the exact 4-mode inverse scores 43 % of kb_step_pd's that way); after
+    the torque ends the cut and the 2-mode model remain (variants below). Checked: the inverse
+    open loop leaves less residual vibration than the step with joint PD, measured either way."""
+    m, folder = open_loop
+    step = _step_pd_residual(fig10)
+    spec = _toml("kb_inverse_open_loop")["metrics"] | {"T_end": "torque_end"}
+    data = read_csv(folder / "result.csv")
+    after_torque = compute_metrics(data, spec, RunResult(data, True, None, len(data) - 1, 0.0))
+    print(f"kb_inverse_open_loop residual vibration = {m['residual_vibration'] / step:.3f} of kb_step_pd's "
+          f"after the tip stops, {after_torque['residual_vibration'] / step:.3f} after the torque ends "
+          f"({after_torque['T_end']:.4f} s) (issue goal: < 0.01)")
+    assert m["residual_vibration"] < step and after_torque["residual_vibration"] < 0.2 * step
+
+
+def test_rest_tails_remove_the_cut(fig10, open_loop):
+    """Variant rest_tails (2-mode inverse, 0.5 % window, exact rest transfers at its edges): the
+    tip error falls from 9.8e-4 to 2.1e-5 of the move (the cut's torque step was its cause), the
+    residual to the floor of the 2-mode model: modes 3-4 of the plant, excited by the torque's
+    content at 41.8 and 82.6 Hz, ring at 2.1 % of kb_step_pd's (the issue's 1 % is not reached by a
+    2-mode inverse; asserted as a band so that a change of either source shows)."""
+    m, _ = open_loop
+    v = m["variants"]["rest_tails"]
+    ratio = v["residual_vibration"] / _step_pd_residual(fig10)
+    print(f"rest_tails: residual {ratio:.2e} of kb_step_pd's; max tip error {v['max_tracking_error'] / MOVE_KB:.1e}"
+          f" of the move (cut: {m['max_tracking_error'] / MOVE_KB:.1e})")
+    assert v["max_tracking_error"] < min(1e-4 * MOVE_KB, 0.1 * m["max_tracking_error"])
+    assert 0.01 < ratio < 0.05
+
+
+def test_four_mode_inverse_with_rest_tails_meets_the_residual_goal(fig10, open_loop):
+    """Variant four_mode_rest_tails: the inverse of the 4-mode plant model, same 0.5 % window, rest
+    tails: residual below 1 % of kb_step_pd's (measured 5e-7), tip error 4e-7 of the move (the
+    remainder: the plant's 1.5 kHz hold of the torque)."""
+    m, _ = open_loop
+    v = m["variants"]["four_mode_rest_tails"]
+    step = _step_pd_residual(fig10)
+    print(f"four_mode_rest_tails: residual {v['residual_vibration'] / step:.2e} of kb_step_pd's; "
+          f"max tip error {v['max_tracking_error'] / MOVE_KB:.1e} of the move")
+    assert v["residual_vibration"] < 0.01 * step and v["max_tracking_error"] < 1e-5 * MOVE_KB
 
 
 def test_full_state_feedback_block_is_its_equation():

@@ -13,7 +13,8 @@ from scipy.linalg import expm, solve_discrete_are
 
 from cosim.errors import PlannerError
 from cosim.planner.flexible_link import fmu_parameters, parameter_array, structured
-from cosim.planner.stable_inversion import InverseSystem, invert_time_domain, truncation_window
+from cosim.planner.rest_tails import default_duration, state_space, with_rest_tails
+from cosim.planner.stable_inversion import InversionResult, InverseSystem, invert_time_domain, truncation_window
 
 __all__ = ["AccelerationProfile", "arm_matrices", "inverse_trajectories", "discrete_lq_gain", "plan"]
 
@@ -85,12 +86,13 @@ def arm_matrices(path, overrides=None):
     return {**mats, **vecs, "l": p["l"], "Fc": p.get("Fc", 0.0), "Bv": p.get("Bv", 0.0)}
 
 
-def inverse_trajectories(arm, profile, h, window=None, level=0.005, margin=14.0):
+def inverse_trajectories(arm, profile, h, window=None, level=0.005, margin=14.0, extend=0.0):
     """Time-domain inverse of ``profile`` (tip angle) on the model ``arm`` with sample time h.
 
     The inversion runs on [-L, t_f + L] with L = ``margin`` time constants of the slowest zero;
     then the torque is truncated by the 0.5 % rule (``level``), or to ``window`` = (pre, post)
-    seconds when given (refused when too short for the rule).
+    seconds when given (refused when too short for the rule). ``extend`` seconds are added to
+    both ends of the grid (room for rest tails).
 
     Returns
     -------
@@ -101,34 +103,55 @@ def inverse_trajectories(arm, profile, h, window=None, level=0.005, margin=14.0)
     pre = post = margin / slow
     if window is not None:
         pre, post = window
-    n_pre, n_post = int(np.ceil(pre / h)), int(np.ceil(post / h))
+    n_pre, n_post = int(np.ceil((pre + extend) / h)), int(np.ceil((post + extend) / h))
     n_mid = int(round(profile.t_f / h))
     t = (np.arange(n_pre + n_mid + n_post + 1) - n_pre) * h
     u = np.vstack([profile.derivative(t, k) for k in range(3)])
     result = invert_time_domain(system, t, u)
-    span = truncation_window(result, level)
+    if extend > 0:  # the rule applies to the window proper, not to the added room
+        inner = (t >= -pre - 1e-9 * h) & (t <= profile.t_f + post + 1e-9 * h)
+        span = truncation_window(_restrict(result, inner), level)
+    else:
+        span = truncation_window(result, level)
     return result, span, system
+
+
+def _restrict(result, mask):
+    """The InversionResult on the samples ``mask``."""
+    return InversionResult(result.time[mask], result.tau[mask], result.tau_causal[mask],
+                           result.tau_anticausal[mask], result.q[:, mask], result.dq[:, mask], result.note)
 
 
 def discrete_lq_gain(arm, h, Q, R):
     """Discrete LQ gain (ZOH at sample time h) of the model ``arm``: tau = -K x, x = (q, q')."""
-    n = len(arm["B"])
-    Minv = np.linalg.inv(arm["M"])
-    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ arm["K"], -Minv @ arm["D"]]])
-    Bc = np.concatenate([np.zeros(n), Minv @ arm["B"]])[:, None]
-    big = expm(np.block([[A, Bc], [np.zeros((1, 2 * n + 1))]]) * h)
-    Ad, Bd = big[:2 * n, :2 * n], big[:2 * n, 2 * n:]
+    A, b = state_space(arm["M"], arm["D"], arm["K"], arm["B"])
+    m = A.shape[0]
+    big = expm(np.block([[A, b[:, None]], [np.zeros((1, m + 1))]]) * h)
+    Ad, Bd = big[:m, :m], big[:m, m:]
     Q, R = np.diag(np.asarray(Q, float)), np.atleast_2d(float(R))
     P = solve_discrete_are(Ad, Bd, Q, R)
     return np.linalg.solve(R + Bd.T @ P @ Bd, Bd.T @ P @ Ad).ravel()
 
 
-def _inverse_on_grid(arm, profile, h_table, sub, level, window):
-    """Inverse trajectories with ``sub`` inversion samples per table sample, truncated torque."""
-    result, (t_s, t_e), system = inverse_trajectories(arm, profile, h_table / sub, window=window, level=level)
-    keep = (result.time >= t_s - 1e-12) & (result.time <= t_e + 1e-12)
-    tau = np.where(keep, result.tau, 0.0)
-    return result, tau, (t_s, t_e), system
+def _inverse_on_grid(arm, profile, h_table, cfg):
+    """Inverse trajectories with ``oversampling`` inversion samples per table sample, its torque cut
+    to the window of the truncation rule (tails = "truncate", the paper's) or completed by exact
+    rest transfers of ``tail_duration`` s before and after it (tails = "rest")."""
+    sub, level = int(cfg.get("oversampling", 10)), float(cfg.get("truncation", 0.005))
+    tails = cfg.get("tails", "truncate")
+    if tails not in ("truncate", "rest"):
+        raise PlannerError(f"[planner] tails = '{tails}': one of truncate, rest")
+    if tails == "truncate":
+        result, (t_s, t_e), system = inverse_trajectories(arm, profile, h_table / sub, cfg.get("window"), level)
+        keep = (result.time >= t_s - 1e-12) & (result.time <= t_e + 1e-12)
+        return result, np.where(keep, result.tau, 0.0), (t_s, t_e), system
+    duration = float(cfg.get("tail_duration", default_duration(arm["K"], arm["M"])))
+    if not duration > 0:
+        raise PlannerError(f"[planner] tail_duration = {duration}: must be > 0 s")
+    result, span, system = inverse_trajectories(arm, profile, h_table / sub, cfg.get("window"), level,
+                                                extend=duration + 2 * h_table)
+    result = with_rest_tails(result, span, arm["M"], arm["D"], arm["K"], arm["B"], duration)
+    return result, result.tau, (span[0] - duration, span[1] + duration), system
 
 
 def _table_sample(t_fine, values, t_table, h, mean):
@@ -146,11 +169,11 @@ def _references(cfg, arm, profile, t_rel, h, every_h):
     case = cfg.get("case", "inverse")
     if case not in ("open_loop", "step", "nominal", "inverse"):
         raise PlannerError(f"[planner] case = '{case}': one of open_loop, step, nominal, inverse")
-    res, tau, span, _ = _inverse_on_grid(arm, profile, h, int(cfg.get("oversampling", 10)),
-                                         float(cfg.get("truncation", 0.005)), cfg.get("window"))
+    res, tau, span, _ = _inverse_on_grid(arm, profile, h, cfg)
     if -span[0] > float(cfg["t0"]) + 1e-12:
+        tails = " and the rest tail" if cfg.get("tails") == "rest" else ""
         raise PlannerError(f"[planner] t0 = {cfg['t0']} s is shorter than the pre-actuation window "
-                           f"{-span[0]:.4g} s of the {100 * float(cfg.get('truncation', 0.005)):g} % rule")
+                           f"{-span[0]:.4g} s of the {100 * float(cfg.get('truncation', 0.005)):g} % rule{tails}")
     nq = res.q.shape[0]
     x = {f"x_d[{i + 1}]": _table_sample(res.time, np.vstack([res.q, res.dq])[i], t_rel, every_h, False)
          for i in range(2 * nq)}

@@ -70,15 +70,20 @@ def write_table(rows, results=RESULTS):
 
 
 def _figure(path, panels, title):
-    """panels: list of (ylabel, [(t, y, label, style)]); one subplot each, shared time axis."""
+    """panels: list of (ylabel, [(t, y, label, style)]) or (ylabel, curves, options) with options
+    ylim and yscale; one subplot each, shared time axis."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(len(panels), 1, figsize=(7, 2.6 * len(panels)), sharex=True, squeeze=False)
-    for ax, (ylabel, curves) in zip(axes[:, 0], panels):
+    for ax, (ylabel, curves, *options) in zip(axes[:, 0], panels):
         for t, y, label, style in curves:
             ax.plot(t, y, style, label=label, lw=1.2)
+        options = options[0] if options else {}
+        ax.set_yscale(options.get("yscale", "linear"))
+        if "ylim" in options:
+            ax.set_ylim(*options["ylim"])
         ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)
         if any(c[2] for c in curves):
@@ -158,10 +163,29 @@ def _kwon_runs(results, out):
     return figs
 
 
+def _kwon_rest_tails(results, out):
+    """The 0.5 % cut against exact rest tails (variants of kb_inverse_open_loop), time from the
+    motion start: torque near the window edges, and the base strain's decay to the residual."""
+    folder = Path(results) / "kb_inverse_open_loop"
+    runs = [("cut (paper), 2-mode inverse", folder, 0.1, "-"),
+            ("rest tails, 2-mode inverse", folder / "rest_tails", 0.3, "--"),
+            ("rest tails, 4-mode inverse", folder / "four_mode_rest_tails", 0.3, ":")]
+    torque, strain = [], []
+    for label, path, t0, style in runs:
+        d = read_csv(path / "result.csv")
+        t, tau = d["time"] - t0, d["feedforward.tau_d[1]"]
+        torque.append((t, 100 * tau / np.abs(tau).max(), label, style))
+        strain.append((t, np.abs(d["plant.strain_base"]) + 1e-14, label, style))
+    return [_figure(out / "kwonbook_rest_tails.png",
+                    [("torque (% of peak)", torque, {"ylim": (-1.5, 1.5)}),
+                     ("|strain at base|", strain, {"yscale": "log", "ylim": (1e-12, 1e-3)})],
+                    "Kwon-Book open loop on the 4-mode plant FMU: 0.5 % cut vs exact rest tails")]
+
+
 def plot_all(results=RESULTS):
     """Write every figure to results/plots/ (the runs must exist); returns the paths."""
     out = Path(results) / "plots"
-    return _deluca_plots(results, out) + _kwon_fig7_8(out) + _kwon_runs(results, out)
+    return _deluca_plots(results, out) + _kwon_fig7_8(out) + _kwon_runs(results, out) + _kwon_rest_tails(results, out)
 
 
 def table(results=RESULTS):

@@ -1,0 +1,66 @@
+"""Run metrics (../shared/DESIGN.md) on a synthetic trace whose values are known in closed form."""
+
+import numpy as np
+import pytest
+
+from cosim.errors import ScenarioError
+from cosim.master.algorithm import RunResult
+from cosim.traces.metrics import compute_metrics
+
+H = 1e-3
+
+
+@pytest.fixture(scope="module")
+def trace():
+    """Ramp 0 -> 1 over [0, 1] s; after it y rings 1 + 0.03 e^{-2 s} cos(10 pi s), s = t - 1;
+    deformation sin(4 pi t) of amplitude 1 during the motion, 0.1 after; torque acting until 1.5 s."""
+    t = np.round(np.arange(0, 3 + H / 2, H), 12)
+    s = np.clip(t - 1, 0, None)
+    y_d = np.minimum(t, 1.0)
+    y = y_d + np.where(t > 1, ring(s), 0.0)
+    d = np.sin(4 * np.pi * t) * np.where(t > 1, 0.1, 1.0)
+    tau = np.where(t <= 1.5, 1.0 + t, 0.0)
+    names = ["time", "y", "y_d", "d", "tau"]
+    data = np.zeros(len(t), dtype=[(n, float) for n in names])
+    for n, v in zip(names, (t, y, y_d, d, tau)):
+        data[n] = v
+    return data
+
+
+def ring(s):
+    """y - 1 after the motion (s = t - 1 > 0)."""
+    return 0.03 * np.exp(-2 * s) * np.cos(10 * np.pi * s)
+
+
+def metrics(data, **spec):
+    base = {"y": ["y"], "y_d": ["y_d"], "deformation": ["d"], "torque": ["tau"], "T_end": 1.0}
+    return compute_metrics(data, base | spec, RunResult(data, True, None, len(data) - 1, 0.0))
+
+
+def test_closed_form_values(trace):
+    m = metrics(trace)
+    first = ring(H)  # the largest excursion: the first sample after the ramp, 0.03 e^-0.002 cos(0.01 pi)
+    assert m["overshoot"] == pytest.approx(first, rel=1e-12) and m["max_tracking_error"] == pytest.approx(first, rel=1e-12)
+    assert m["peak_torque"] == pytest.approx(2.5, rel=1e-12)
+    # last excursion beyond 2 %: the cosine peak at s = 0.2 (0.03 e^-0.4 = 0.0201); the envelope
+    # reaches 0.02 at s = ln(1.5) / 2 = 0.2027
+    assert 0.2 < m["settling_time"] <= np.log(1.5) / 2 + H
+    # p-p after T_end of 0.1 sin over peak 1 during the motion (sampled: within 1e-5)
+    assert m["residual_vibration"] == pytest.approx(0.2, abs=1e-5)
+    assert m["T_end"] == 1.0
+
+
+def test_torque_end(trace):
+    """T_end = "torque_end": the first sample after the last non-zero torque (1.5 s + one step)."""
+    m = metrics(trace, T_end="torque_end")
+    assert m["T_end"] == pytest.approx(1.5 + H, abs=1e-12)
+    s = np.arange(501, 2001) * H  # samples from T_end on
+    assert m["overshoot"] == pytest.approx(max(ring(s).max(), 0.0), rel=1e-9)
+    assert 0.03 * np.exp(-2 * 0.6) * 0.99 < m["overshoot"] < 0.03 * np.exp(-2 * 0.58)  # near the peak at s = 0.6
+
+
+def test_bad_T_end(trace):
+    with pytest.raises(ScenarioError, match="T_end = 'later': a time in s or \"torque_end\""):
+        metrics(trace, T_end="later")
+    with pytest.raises(ScenarioError, match="needs the torque signals"):
+        metrics(trace, T_end="torque_end", torque=[])

@@ -64,3 +64,5 @@ def test_bad_T_end(trace):
         metrics(trace, T_end="later")
     with pytest.raises(ScenarioError, match="needs the torque signals"):
         metrics(trace, T_end="torque_end", torque=[])
+    with pytest.raises(ScenarioError, match=r"the torque \(y_d\) still acts at the end of the run \(t = 3 s\)"):
+        metrics(trace, T_end="torque_end", torque=["y_d"])

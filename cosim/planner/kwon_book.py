@@ -145,13 +145,31 @@ def _inverse_on_grid(arm, profile, h_table, cfg):
         result, (t_s, t_e), system = inverse_trajectories(arm, profile, h_table / sub, cfg.get("window"), level)
         keep = (result.time >= t_s - 1e-12) & (result.time <= t_e + 1e-12)
         return result, np.where(keep, result.tau, 0.0), (t_s, t_e), system
-    duration = float(cfg.get("tail_duration", default_duration(arm["K"], arm["M"])))
-    if not duration > 0:
-        raise PlannerError(f"[planner] tail_duration = {duration}: must be > 0 s")
-    result, span, system = inverse_trajectories(arm, profile, h_table / sub, cfg.get("window"), level,
+    h = h_table / sub
+    duration = _tail_duration(cfg, arm, h)
+    result, span, system = inverse_trajectories(arm, profile, h, cfg.get("window"), level,
                                                 extend=duration + 2 * h_table)
-    result = with_rest_tails(result, span, arm["M"], arm["D"], arm["K"], arm["B"], duration)
-    return result, result.tau, (span[0] - duration, span[1] + duration), system
+    result, acting = with_rest_tails(result, span, arm["M"], arm["D"], arm["K"], arm["B"], duration)
+    return result, result.tau, acting, system
+
+
+def _tail_duration(cfg, arm, h):
+    """[planner] tail_duration (s), checked; default: one period of the slowest mode of ``arm``."""
+    value = cfg.get("tail_duration")
+    if value is None:
+        return default_duration(arm["K"], arm["M"])
+    try:
+        duration = float(value)
+    except (TypeError, ValueError):
+        raise PlannerError(f"[planner] tail_duration = {value!r}: a time in s") from None
+    if not (np.isfinite(duration) and duration > 0):
+        raise PlannerError(f"[planner] tail_duration = {value}: must be a finite time > 0 s")
+    needed = 2 * len(arm["B"]) + 2
+    if duration / h < needed:
+        raise PlannerError(f"[planner] tail_duration = {value} s is {duration / h:.3g} inversion steps of "
+                           f"{h:.3g} s; the {needed - 2} states of the inverse model need at least {needed}: "
+                           "lengthen it or raise [planner] oversampling")
+    return duration
 
 
 def _table_sample(t_fine, values, t_table, h, mean):
@@ -203,7 +221,9 @@ def plan(scenario, fmu_dir):
     Examples.KwonBookArm2), controller (its ``every`` sets the table sample; none: the plant step),
     distance (tip angle, rad), t_f, P, t0 (motion start; must cover the pre-actuation), case
     (open_loop | step | nominal | inverse), truncation (0.005), window ([pre, post] s, optional),
-    oversampling (inversion samples per table sample).
+    oversampling (inversion samples per table sample), tails ("truncate": the paper's cut at the
+    window edges | "rest": exact transfers to rest there, :mod:`cosim.planner.rest_tails`),
+    tail_duration (s; default one period of the slowest flexible mode of the inverse model).
     """
     from cosim.runner import fmu_path
 

@@ -78,11 +78,15 @@ def _motion_end(data, spec):
     if not names:
         from cosim.errors import ScenarioError
         raise ScenarioError('[metrics] T_end = "torque_end" needs the torque signals in [metrics] torque')
-    acting = np.flatnonzero(np.any([_column(data, n) != 0 for n in names], axis=0))
+    acting = np.flatnonzero(np.any([_column(data, n) != 0 for n in names], axis=0))  # exactly non-zero
     t = data["time"]
     if acting.size == 0:
         return float(t[0])
-    return float(t[min(acting[-1] + 1, len(t) - 1)])
+    if acting[-1] == len(t) - 1:
+        from cosim.errors import ScenarioError
+        raise ScenarioError(f'[metrics] T_end = "torque_end": the torque ({", ".join(names)}) still acts at '
+                            f"the end of the run (t = {t[-1]:.6g} s); give T_end as a time or run longer")
+    return float(t[acting[-1] + 1])
 
 
 def compute_metrics(data, spec, run):

@@ -1,6 +1,8 @@
 """Cost of the time-domain stable inversion (Kwon and Book 1994) against the FFT method (Bayo),
 measured side by side in one run on the same grids: N = 1 000 and N = 100 000 samples of the
 Kwon-Book tip trajectory (0.8 s move, P = 0.2, window 0.3 s before and after) on the 2-mode model.
+Also the rest tails (cosim.planner.rest_tails): one transfer of 1 000 and of 10 000 steps, whose
+banded least-squares solve should grow about linearly (a dense KKT solve would grow x1000).
 
 Run: .venv/bin/python bench/flexible_inversion.py
 """
@@ -46,7 +48,21 @@ def main():
     (n1, t1, _), (n2, t2, _) = rows
     print(f"time-domain growth from N = {n1} to N = {n2}: x{t2 / t1:.1f} for x{n2 / n1:.0f} samples "
           f"(O(N): about x{n2 / n1:.0f} once the fixed cost is amortized)")
+    _rest_tails(arm)
     return rows
+
+
+def _rest_tails(arm):
+    """Time of one rest transfer from a deflected state, n = 1 000 and 10 000 steps of 0.1 ms."""
+    from cosim.planner.rest_tails import state_space, transfer_torque
+
+    A, b = state_space(arm["M"], arm["D"], arm["K"], arm["B"])
+    x0 = np.zeros(A.shape[0])
+    x0[1] = 1e-3
+    times = [_best(lambda: transfer_torque(A, b, 1e-4, n, x0, np.zeros_like(x0), (0, 0, 0, 0)), 3)
+             for n in (1_000, 10_000)]
+    print(f"rest tail n = 1000: {1e3 * times[0]:.1f} ms, n = 10000: {1e3 * times[1]:.1f} ms, "
+          f"growth x{times[1] / times[0]:.1f} for x10 steps")
 
 
 if __name__ == "__main__":

@@ -137,15 +137,14 @@ def _inverse_on_grid(arm, profile, h_table, cfg):
     """Inverse trajectories with ``oversampling`` inversion samples per table sample, its torque cut
     to the window of the truncation rule (tails = "truncate", the paper's) or completed by exact
     rest transfers of ``tail_duration`` s before and after it (tails = "rest")."""
-    sub, level = int(cfg.get("oversampling", 10)), float(cfg.get("truncation", 0.005))
+    h, level = h_table / int(cfg.get("oversampling", 10)), float(cfg.get("truncation", 0.005))
     tails = cfg.get("tails", "truncate")
     if tails not in ("truncate", "rest"):
         raise PlannerError(f"[planner] tails = '{tails}': one of truncate, rest")
     if tails == "truncate":
-        result, (t_s, t_e), system = inverse_trajectories(arm, profile, h_table / sub, cfg.get("window"), level)
+        result, (t_s, t_e), system = inverse_trajectories(arm, profile, h, cfg.get("window"), level)
         keep = (result.time >= t_s - 1e-12) & (result.time <= t_e + 1e-12)
         return result, np.where(keep, result.tau, 0.0), (t_s, t_e), system
-    h = h_table / sub
     duration = _tail_duration(cfg, arm, h)
     result, span, system = inverse_trajectories(arm, profile, h, cfg.get("window"), level,
                                                 extend=duration + 2 * h_table)

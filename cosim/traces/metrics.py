@@ -2,12 +2,13 @@
 
 import numpy as np
 
+from cosim.errors import ScenarioError
+
 __all__ = ["compute_metrics"]
 
 
 def _column(data, name):
     if name not in data.dtype.names:
-        from cosim.errors import ScenarioError
         raise ScenarioError(f"[metrics] names signal '{name}', which the run did not record; "
                             f"recorded: {', '.join(data.dtype.names)}")
     return np.asarray(data[name], dtype=float)
@@ -72,18 +73,15 @@ def _motion_end(data, spec):
         try:
             return float(value)
         except (TypeError, ValueError):
-            from cosim.errors import ScenarioError
-            raise ScenarioError(f"[metrics] T_end = {value!r}: a time in s or \"torque_end\"") from None
+                raise ScenarioError(f"[metrics] T_end = {value!r}: a time in s or \"torque_end\"") from None
     names = spec.get("torque", [])
     if not names:
-        from cosim.errors import ScenarioError
         raise ScenarioError('[metrics] T_end = "torque_end" needs the torque signals in [metrics] torque')
     acting = np.flatnonzero(np.any([_column(data, n) != 0 for n in names], axis=0))  # exactly non-zero
     t = data["time"]
     if acting.size == 0:
         return float(t[0])
     if acting[-1] == len(t) - 1:
-        from cosim.errors import ScenarioError
         raise ScenarioError(f'[metrics] T_end = "torque_end": the torque ({", ".join(names)}) still acts at '
                             f"the end of the run (t = {t[-1]:.6g} s); give T_end as a time or run longer")
     return float(t[acting[-1] + 1])

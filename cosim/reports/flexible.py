@@ -166,13 +166,16 @@ def _kwon_runs(results, out):
 def _kwon_rest_tails(results, out):
     """The 0.5 % cut against exact rest tails (variants of kb_inverse_open_loop), time from the
     motion start: torque near the window edges, and the base strain's decay to the residual."""
+    from cosim.scenario import load_scenario
+
+    scenario = load_scenario("kb_inverse_open_loop")
     folder = Path(results) / "kb_inverse_open_loop"
-    runs = [("cut (paper), 2-mode inverse", folder, 0.1, "-"),
-            ("rest tails, 2-mode inverse", folder / "rest_tails", 0.3, "--"),
-            ("rest tails, 4-mode inverse", folder / "four_mode_rest_tails", 0.3, ":")]
+    runs = [("cut (paper), 2-mode inverse", None, "-"), ("rest tails, 2-mode inverse", "rest_tails", "--"),
+            ("rest tails, 4-mode inverse", "four_mode_rest_tails", ":")]
     torque, strain = [], []
-    for label, path, t0, style in runs:
-        d = read_csv(path / "result.csv")
+    for label, variant, style in runs:
+        d = read_csv(folder / (variant or "") / "result.csv")
+        t0 = (scenario.variant(variant) if variant else scenario)["planner"]["t0"]
         t, tau = d["time"] - t0, d["feedforward.tau_d[1]"]
         torque.append((t, 100 * tau / np.abs(tau).max(), label, style))
         strain.append((t, np.abs(d["plant.strain_base"]) + 1e-14, label, style))

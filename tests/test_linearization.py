@@ -201,8 +201,10 @@ def test_bad_input_models(bad_library):
 def test_controller_file_is_up_to_date():
     from cosim.analysis.controller_mo import CONTROLLER_PATH, controller_source
 
-    assert Path(CONTROLLER_PATH).read_text() == controller_source(), \
-        "regenerate with: python -m cosim.analysis.controller_mo"
+    from cosim.generated_text import numeric_mismatches
+
+    problems = numeric_mismatches(Path(CONTROLLER_PATH).read_text(), controller_source())
+    assert not problems, f"regenerate with: python -m cosim.analysis.controller_mo ({problems[:3]})"
 
 
 # ---- the controller FMU in the co-simulation ------------------------------------------------

@@ -7,7 +7,8 @@ from fmpy import read_model_description, simulate_fmu
 from scipy.linalg import eigh
 
 from cosim.beam import fit_deluca
-from cosim.beam.modelica_data import ARMS, EXAMPLES_DIR, example_source
+import cosim.beam.modelica_data as modelica_data
+from cosim.beam.modelica_data import ARMS, EXAMPLES_DIR, stale_examples
 
 from reference_ode import input_table, zoh_reference
 
@@ -184,9 +185,38 @@ def test_library_has_every_model(library_fmus):
 
 
 def test_examples_are_what_the_beam_solver_writes():
-    for name in ARMS:
-        assert (EXAMPLES_DIR / f"{name}.mo").read_text() == example_source(name), \
-            f"{name}.mo is stale: run `cosim beam-data`"
+    stale = stale_examples()
+    assert not stale, f"stale examples (run `cosim beam-data`): {stale}"
+
+
+def _perturbed_solver(monkeypatch, relative):
+    """Make the beam solver's modal data come out ``1 + relative`` times larger."""
+    exact = modelica_data.modelica_parameters
+
+    def perturbed(*args, **kwargs):
+        params = exact(*args, **kwargs)
+        return {k: v if k == "n" else np.asarray(v, dtype=float) * (1 + relative) for k, v in params.items()}
+
+    monkeypatch.setattr(modelica_data, "modelica_parameters", perturbed)
+
+
+@pytest.mark.parametrize("relative", [1e-13, 1e-12])
+def test_example_check_ignores_machine_noise(monkeypatch, relative):
+    # 1e-13 relative is 25x what other machines' libm and BLAS were seen to move (4e-15); 1e-12
+    # even flips the 12th digit of some numbers, so the text differs, and the check still passes.
+    texts = {name: modelica_data.example_source(name) for name in ARMS}
+    _perturbed_solver(monkeypatch, relative)
+    assert stale_examples() == {}
+    changed = [name for name in ARMS if modelica_data.example_source(name) != texts[name]]
+    assert bool(changed) == (relative == 1e-12)
+
+
+def test_example_check_finds_a_changed_solution(monkeypatch, tmp_path):
+    _perturbed_solver(monkeypatch, 1e-6)
+    stale = stale_examples()
+    assert set(stale) == {f"{name}.mo" for name in ARMS}
+    assert all(reason.startswith("line ") and "!=" in reason for reason in stale["DeLucaOneLink.mo"])
+    assert stale_examples(tmp_path) == {f"{name}.mo": ["missing"] for name in ARMS}
 
 
 def _outputs_from_states(name, p, x):

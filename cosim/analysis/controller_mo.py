@@ -19,6 +19,7 @@ from pathlib import Path
 import casadi as ca
 
 from cosim.analysis.linearizing import CASE_STUDY, control_law, linearize
+from cosim.generated_text import format_number
 
 __all__ = ["CONTROLLER_PATH", "CLASS_NAME", "controller_source", "write_controller"]
 
@@ -72,7 +73,7 @@ def _equations(fun, inputs, outputs):
             eqs.append(f"  {outputs[i_out[0]][i_out[1]]} = {slot[i_in[0]]};")
             continue
         if op == ca.OP_CONST:
-            expr = repr(float(fun.instruction_constant(k)))
+            expr = format_number(fun.instruction_constant(k))
         elif op in _BINARY:
             expr = _BINARY[op].format(slot[i_in[0]], slot[i_in[1]])
         elif op in _UNARY:

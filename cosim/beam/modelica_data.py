@@ -2,8 +2,14 @@
 
 ``cosim beam-data`` writes ``modelica/FlexArms/Examples/<Arm>.mo``: each extends a FlexibleLink
 model with the modal data that :func:`cosim.beam.modelica_parameters` computes from the fitted
-beam, so a model and a planner reading the same function can never disagree. A test checks that
-the files in the repository are what this module writes now.
+beam, so a model and a planner reading the same function can never disagree.
+
+Numbers are written with 12 significant digits (:func:`cosim.generated_text.format_number`):
+the beam solver's roots and mode shapes are accurate to about 1e-14 relative, and other machines'
+libm and BLAS move the last one or two of the 17 digits that ``repr`` would write (4e-15 relative
+was seen), so 12 digits are well inside the accuracy and well above that noise. A test checks
+with :func:`stale_examples` that the files in the repository hold the numbers this module
+computes now, to that precision (not to the last bit).
 """
 
 from dataclasses import dataclass, field
@@ -13,8 +19,9 @@ import numpy as np
 
 from cosim.beam.fits import fit_deluca, fit_kwon_book
 from cosim.beam.frames import modal_model, modelica_parameters
+from cosim.generated_text import format_number, numeric_mismatches
 
-__all__ = ["ARMS", "example_source", "write_examples", "EXAMPLES_DIR", "KWON_BOOK_THICKNESS"]
+__all__ = ["ARMS", "example_source", "write_examples", "stale_examples", "EXAMPLES_DIR", "KWON_BOOK_THICKNESS"]
 
 EXAMPLES_DIR = Path(__file__).resolve().parents[2] / "modelica" / "FlexArms" / "Examples"
 KWON_BOOK_THICKNESS = 3 / 16 * 0.0254  # m: the strain is h/2 times the curvature
@@ -50,7 +57,7 @@ ARMS = {
 
 
 def _num(x):
-    return repr(float(x))
+    return format_number(x)
 
 
 def _vector(values):
@@ -138,3 +145,24 @@ def write_examples(directory=EXAMPLES_DIR):
         with atomic_path(directory / fname) as tmp:
             tmp.write_text(text)
     return [directory / f for f in files]
+
+
+def stale_examples(directory=EXAMPLES_DIR):
+    """The example files that do not hold what :func:`example_source` computes now.
+
+    Returns
+    -------
+    dict
+        ``{file name: [reasons]}``, empty when every file is up to date (numbers compared by
+        :func:`cosim.generated_text.numeric_mismatches`, a missing file is stale).
+    """
+    stale = {}
+    for name in ARMS:
+        path = Path(directory) / f"{name}.mo"
+        if not path.is_file():
+            stale[path.name] = ["missing"]
+            continue
+        problems = numeric_mismatches(path.read_text(), example_source(name))
+        if problems:
+            stale[path.name] = problems
+    return stale

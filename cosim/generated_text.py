@@ -1,0 +1,105 @@
+"""Compare generated text by its numbers, not its last bits.
+
+Files that the package generates and the repository stores (the example arms written by
+``cosim beam-data``, the linearizing controller) hold numbers computed with libm and BLAS, whose
+last bits differ from one machine to the next. :func:`numeric_mismatches` checks such a file
+against a freshly generated text: everything but the numbers must be equal, and each pair of
+numbers must agree within
+
+    two units in the 12th significant digit of the larger  +  ``rtol`` * the largest magnitude
+    on that line,
+
+so a number that rounds the other way on another machine passes, while a number that really
+changed (a new parameter, another fit) fails. Integers (no point, no exponent: indices, sizes)
+must be equal. Numbers that a generator prints with fewer digits on purpose (the frequencies in a
+Documentation string, 4 decimals) are held to the same tolerance: they fail only if a machine puts
+the value within about 1e-15 of a rounding boundary of that shorter format.
+"""
+
+import math
+import re
+
+__all__ = ["numeric_mismatches", "format_number", "SIGNIFICANT_DIGITS", "LINE_RTOL"]
+
+SIGNIFICANT_DIGITS = 12
+# Rounding to 12 significant digits moves a number by at most 5e-12 of itself; machines were seen
+# to differ by 4e-15 (issue 11). 1e-11 of the line's scale covers both with a margin, and keeps
+# noise-level entries (a computed 1e-18 next to 1.0) from failing, while a 1e-6 change fails.
+LINE_RTOL = 1e-11
+
+_NUMBER = re.compile(r"(?<![\w.])[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
+
+
+def format_number(value, digits=SIGNIFICANT_DIGITS):
+    """``value`` with ``digits`` significant digits, always readable as a Modelica Real literal.
+
+    Examples
+    --------
+    >>> format_number(0.30380000000000007)
+    '0.3038'
+    >>> format_number(3.0)
+    '3.0'
+    """
+    text = f"{float(value):.{digits}g}"
+    return text if any(c in text for c in ".eEn") else text + ".0"
+
+
+def _is_integer(token):
+    return not any(c in token for c in ".eE")
+
+
+def _allowed(a, b, scale, rtol):
+    """Two units in the SIGNIFICANT_DIGITS-th digit of the larger of a, b, plus rtol * scale."""
+    magnitude = max(abs(a), abs(b))
+    unit = 10.0 ** (math.floor(math.log10(magnitude)) - (SIGNIFICANT_DIGITS - 1)) if magnitude else 0.0
+    return 2 * unit + rtol * scale
+
+
+def _split(line):
+    return _NUMBER.split(line), _NUMBER.findall(line)
+
+
+def _line_mismatch(written, expected, rtol):
+    """None when the two lines agree, else a short reason."""
+    skeleton_w, numbers_w = _split(written)
+    skeleton_e, numbers_e = _split(expected)
+    if skeleton_w != skeleton_e or len(numbers_w) != len(numbers_e):
+        return "text differs"
+    scale = max((abs(float(n)) for n in numbers_e), default=0.0)
+    for tok_w, tok_e in zip(numbers_w, numbers_e):
+        if _is_integer(tok_w) or _is_integer(tok_e):
+            if tok_w != tok_e:
+                return f"{tok_w} != {tok_e}"
+            continue
+        a, b = float(tok_w), float(tok_e)
+        allowed = _allowed(a, b, scale, rtol)
+        if abs(a - b) > allowed:
+            return f"{tok_w} != {tok_e} (difference {abs(a - b):.3g} > {allowed:.3g})"
+    return None
+
+
+def numeric_mismatches(written, expected, *, rtol=LINE_RTOL):
+    """Where ``written`` (a stored file's text) differs from ``expected`` (generated now).
+
+    Parameters
+    ----------
+    written, expected : str
+        The two texts, compared line by line.
+    rtol : float
+        Allowed difference relative to the largest magnitude on the line, on top of two units in
+        the 12th significant digit.
+
+    Returns
+    -------
+    list of str
+        ``"line N: reason"`` for each line that differs; empty when the texts agree.
+    """
+    lines_w, lines_e = written.splitlines(), expected.splitlines()
+    problems = []
+    if len(lines_w) != len(lines_e):
+        problems.append(f"{len(lines_w)} lines written, {len(lines_e)} expected")
+    for number, (line_w, line_e) in enumerate(zip(lines_w, lines_e), start=1):
+        reason = _line_mismatch(line_w, line_e, rtol)
+        if reason:
+            problems.append(f"line {number}: {reason}")
+    return problems

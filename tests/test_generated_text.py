@@ -1,0 +1,30 @@
+"""Generated text compared by its numbers (cosim.generated_text)."""
+
+import pytest
+
+from cosim.generated_text import format_number, numeric_mismatches
+
+
+@pytest.mark.parametrize("value, text", [(0.30380000000000007, "0.3038"), (3.0, "3.0"), (-0.0, "-0.0"),
+                                         (1e-5, "1e-05"), (169.13895023955945, "169.13895024"),
+                                         (240310.4585191963, "240310.458519")])
+def test_format_number_writes_twelve_significant_digits(value, text):
+    assert format_number(value) == text
+    assert abs(float(text) - value) <= 5e-12 * abs(value)
+
+
+def test_numbers_that_round_the_other_way_agree():
+    # the 12th digit flipped, a noise-level entry next to 1.0, a 4-decimal frequency equal
+    assert numeric_mismatches("x = {0.303800000001, 1e-18, 1.0}; f = 4.7175 Hz",
+                              "x = {0.3038, -3e-18, 1.0}; f = 4.7175 Hz") == []
+
+
+@pytest.mark.parametrize("written, expected, reason", [
+    ("x = 0.3038003038;", "x = 0.3038;", "line 1: 0.3038003038 != 0.3038"),   # 1e-6 relative
+    ("x[2] = 1.0;", "x[1] = 1.0;", "line 1: 2 != 1"),                        # integers exact
+    ("y = 1.0;", "x = 1.0;", "line 1: text differs"),
+    ("x = 1.0;\n", "x = 1.0;\ny = 2.0;\n", "1 lines written, 2 expected"),
+])
+def test_real_differences_are_found(written, expected, reason):
+    problems = numeric_mismatches(written, expected)
+    assert problems and problems[0].startswith(reason)

@@ -14,7 +14,8 @@ from cosim.master.system import Component
 from cosim.master.table import TableSource
 from cosim.scenario import REPO, load_scenario
 from cosim.traces.compare import compare_traces, plot_comparison
-from cosim.traces.io import atomic_path, read_csv, to_structured, write_csv, write_mat4
+from cosim.traces.dymola_mat import write_dymola_mat
+from cosim.traces.io import atomic_path, read_csv, to_structured, write_csv
 from cosim.traces.metrics import compute_metrics
 
 __all__ = ["run_scenario", "plan_scenario", "compare_scenario", "bless_scenario", "fmu_path",
@@ -101,7 +102,7 @@ def _write(folder, table, run, metrics):
     if table is not None:
         write_csv(folder / "feedforward.csv", table)
     write_csv(folder / "result.csv", run.data)
-    write_mat4(folder / "result.mat", run.data)
+    write_dymola_mat(folder / "result.mat", run.data)
     with atomic_path(folder / "metrics.json") as tmp:
         tmp.write_text(json.dumps(metrics, indent=2) + "\n")
 
@@ -143,6 +144,19 @@ def _reference_path(name, references):
     return Path(references) / f"{name}.csv"
 
 
+def _signal_units(scenario, fmu_dir=FMUS):
+    """``{"component.variable": unit}`` for the compared signals, from the FMUs' model descriptions."""
+    from fmpy import read_model_description
+
+    units = {}
+    for comp, settings in scenario["components"].items():
+        for var in read_model_description(str(fmu_path(settings, fmu_dir))).modelVariables:
+            unit = var.unit or (var.declaredType.unit if var.declaredType is not None else None)
+            if unit:
+                units[f"{comp}.{var.name}"] = unit
+    return {name: units[name] for name in scenario["compare"]["signals"] if name in units}
+
+
 def compare_scenario(name, results=RESULTS, references=REFERENCES):
     """Compare ``results/<name>/result.csv`` with the stored reference; write ``compare.png``.
 
@@ -161,7 +175,8 @@ def compare_scenario(name, results=RESULTS, references=REFERENCES):
             raise ScenarioError(f"{path} does not exist ({what} {scenario.name})")
     tolerances = {k: v for k, v in spec.items() if k != "signals"}
     reports = compare_traces(read_csv(result_file), read_csv(ref_file), spec["signals"], tolerances)
-    plot_comparison(reports, Path(results) / scenario.name / "compare.png", f"{scenario.name} vs reference")
+    plot_comparison(reports, Path(results) / scenario.name / "compare.png", f"{scenario.name} vs reference",
+                    units=_signal_units(scenario))
     return all(r.passed for r in reports), reports
 
 

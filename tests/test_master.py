@@ -5,7 +5,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import scipy.io
 from scipy.integrate import solve_ivp
 
 from cosim.compiler import build
@@ -18,6 +17,7 @@ from cosim.master.system import Component
 from cosim.master.table import TableSource
 from cosim.runner import run_scenario
 from cosim.scenario import load_scenario
+from cosim.traces.dymola_mat import read_dymola_mat
 from cosim.traces.io import read_csv
 
 from test_accuracy import one_link_rhs
@@ -65,15 +65,14 @@ def test_multirate_controller_at_150_hz_beside_plant_at_1500_hz(library_fmus):
     assert abs(run.data["plant.q"][-1] - x[0]) <= 1e-6
 
 
-def test_recorder_writes_csv_and_mat_v4(library_fmus, tmp_path):
+def test_recorder_writes_csv_and_dymola_mat(library_fmus, tmp_path):
     metrics = run_scenario("ej1_tracking", results=tmp_path, overrides={"variants": {}})
     folder = tmp_path / "ej1_tracking"
     csv = read_csv(folder / "result.csv")
     assert csv.dtype.names[0] == "time" and "plant.q" in csv.dtype.names and "controller.tau[1]" in csv.dtype.names
-    mat = scipy.io.loadmat(folder / "result.mat")
-    names = [n.strip() for n in mat["names"]]
-    assert names == list(csv.dtype.names)
-    np.testing.assert_allclose(mat["data"][:, names.index("plant.q")], csv["plant.q"], rtol=0, atol=0)
+    mat = read_dymola_mat(folder / "result.mat")
+    assert list(mat) == list(csv.dtype.names)
+    np.testing.assert_allclose(mat["plant.q"], csv["plant.q"], rtol=0, atol=0)
     assert metrics["complete"] and not list(folder.glob(".*"))  # no temp file left
 
 

@@ -74,23 +74,57 @@ def compare_traces(result, reference, signals, tolerances):
     return [_compare_one(name, result, reference, tolerances) for name in signals]
 
 
-def plot_comparison(reports, path, title):
-    """Result, reference and tube of every compared signal, one panel each (PNG)."""
+def _label(name, units):
+    unit = (units or {}).get(name)
+    return f"{name} [{unit}]" if unit else name
+
+
+def _plot_signal(ax_value, ax_error, rep, units):
+    """Upper panel: result, reference and tube; lower panel: result - reference inside the
+    tube's band around the reference, points outside the tube in red."""
+    ax_value.fill_between(rep.reference_time, rep.lower, rep.upper, color="0.8", label="tube")
+    ax_value.plot(rep.reference_time, rep.reference, "k--", lw=1, label="reference")
+    ax_value.plot(rep.time, rep.result, "C0", lw=1, label="result")
+    ax_value.set_ylabel(_label(rep.name, units), fontsize=8)
+    verdict = "PASS" if rep.passed else f"FAIL (max distance outside the tube {rep.max_outside:.3g})"
+    ax_value.set_title(f"{rep.name}: {verdict}", fontsize=9, color="k" if rep.passed else "C3")
+    result = np.interp(rep.reference_time, rep.time, rep.result)
+    error = result - rep.reference
+    ax_error.fill_between(rep.reference_time, rep.lower - rep.reference, rep.upper - rep.reference,
+                          color="0.8", label="tube - reference")
+    ax_error.plot(rep.reference_time, error, "C0", lw=1, label="result - reference")
+    outside = (result < rep.lower) | (result > rep.upper)
+    ax_error.plot(rep.reference_time[outside], error[outside], "C3.", ms=3, label="outside the tube")
+    ax_error.axhline(0.0, color="k", lw=0.5)
+    ax_error.set_ylabel("error" + (f" [{units[rep.name]}]" if (units or {}).get(rep.name) else ""), fontsize=8)
+
+
+def plot_comparison(reports, path, title, units=None):
+    """Result, reference and tube of every compared signal, each over its error panel (PNG).
+
+    Parameters
+    ----------
+    reports : list of SignalReport
+    path : str or Path
+        The PNG, written through a temporary file.
+    title : str
+        Headed by PASS or FAIL for the whole comparison.
+    units : dict, optional
+        ``{signal: unit}`` for the axis labels.
+    """
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(len(reports), 1, figsize=(8, 2.4 * len(reports)), sharex=True, squeeze=False)
-    for ax, rep in zip(axes[:, 0], reports):
-        ax.fill_between(rep.reference_time, rep.lower, rep.upper, color="0.85", label="tube")
-        ax.plot(rep.reference_time, rep.reference, "k--", lw=1, label="reference")
-        ax.plot(rep.time, rep.result, "C0", lw=1, label="result")
-        ax.set_ylabel(rep.name, fontsize=8)
-        ax.set_title(f"{rep.name}: {'pass' if rep.passed else 'FAIL (max outside %.3g)' % rep.max_outside}",
-                     fontsize=9)
+    fig, axes = plt.subplots(2 * len(reports), 1, figsize=(8, 3.6 * len(reports)), sharex=True,
+                             squeeze=False, gridspec_kw={"height_ratios": [2, 1] * len(reports)})
+    for k, rep in enumerate(reports):
+        _plot_signal(axes[2 * k, 0], axes[2 * k + 1, 0], rep, units)
     axes[0, 0].legend(fontsize=7, loc="best")
+    axes[1, 0].legend(fontsize=7, loc="best")
     axes[-1, 0].set_xlabel("time [s]")
-    fig.suptitle(title, fontsize=10)
+    verdict = "PASS" if all(r.passed for r in reports) else "FAIL"
+    fig.suptitle(f"{verdict}: {title}", fontsize=10, color="k" if verdict == "PASS" else "C3")
     fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png", dpi=90)

@@ -1,5 +1,6 @@
-"""Result and table files: CSV with ``time`` first and MAT v4, always written through a temporary
-file in the same folder and renamed, so an interrupted write never leaves a half file."""
+"""Result and table files: CSV with ``time`` first, always written through a temporary file in
+the same folder and renamed, so an interrupted write never leaves a half file. (The MAT result:
+:mod:`cosim.traces.dymola_mat`.)"""
 
 import contextlib
 import os
@@ -7,9 +8,8 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-import scipy.io
 
-__all__ = ["atomic_path", "write_csv", "read_csv", "write_mat4", "to_structured"]
+__all__ = ["atomic_path", "write_csv", "read_csv", "to_structured"]
 
 
 @contextlib.contextmanager
@@ -53,13 +53,3 @@ def read_csv(path):
         from cosim.errors import TableError
         raise TableError(f"{path}: header has {len(names)} columns, rows have {matrix.shape[1]}")
     return to_structured(names, [matrix[:, i] for i in range(len(names))])
-
-
-def write_mat4(path, data):
-    """MAT v4 file readable by ``scipy.io.loadmat``: ``data`` (rows = samples) and ``names``."""
-    names = list(data.dtype.names)
-    width = max(len(n) for n in names)
-    with atomic_path(path) as tmp:
-        matrix = np.column_stack([data[n] for n in names]) if len(data) else np.zeros((0, len(names)))
-        scipy.io.savemat(tmp, {"data": matrix, "names": np.array([n.ljust(width) for n in names])},
-                         format="4", appendmat=False)

@@ -1,4 +1,4 @@
-"""Run metrics (../shared/DESIGN.md) on a synthetic trace whose values are known in closed form."""
+"""Run metrics (docs/design.md) on a synthetic trace whose values are known in closed form."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Run metrics of ../shared/DESIGN.md, from a recorded result and the scenario's ``[metrics]``."""
+"""Run metrics of docs/design.md, from a recorded result and the scenario's ``[metrics]``."""
 
 import numpy as np
 

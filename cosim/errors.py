@@ -51,6 +51,14 @@ class UnknownClassError(CosimError):
     """The class to compile does not exist; the message lists close names."""
 
 
+class UndeclaredNameError(CosimError):
+    """A model uses a name it does not declare; the message gives file:line:column and close names."""
+
+
+class UnknownFunctionError(CosimError):
+    """A model calls a function that is neither built in nor in the library (file:line, close names)."""
+
+
 class UnsupportedConstructError(CosimError):
     """The model uses a Modelica construct the embedded compiler does not translate."""
 

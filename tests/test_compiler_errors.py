@@ -8,7 +8,8 @@ from cosim.cli import main
 from cosim.compiler import build
 from cosim.compiler import package as package_module
 from cosim.errors import (BuildError, HigherIndexError, ModelicaSyntaxError, SingularModelError,
-                          UnbalancedModelError, UnknownClassError, UnsupportedConstructError)
+                          UnbalancedModelError, UndeclaredNameError, UnknownClassError,
+                          UnknownFunctionError, UnsupportedConstructError)
 
 BAD = Path(__file__).resolve().parent / "modelica" / "bad"
 
@@ -28,6 +29,15 @@ CASES = {
                     "HigherIndex: higher-index model: equation 3: ((x1+x2)-1) = 0 involves no derivative "
                     "or algebraic unknown (it constrains states, inputs or parameters only); index "
                     "reduction is not supported"),
+    "UndeclaredName": (UndeclaredNameError,
+                       f"{BAD}/UndeclaredName/UndeclaredName.mo:7:18: undeclared variable 'qq' in "
+                       "UndeclaredName; close names: q, dq"),
+    "UnknownFunction": (UnknownFunctionError,
+                        f"{BAD}/UnknownFunction/UnknownFunction.mo:4:12: unknown function 'sine' in "
+                        "UnknownFunction; close names: sin, sinh, sign, asin, min"),
+    "EndName": (ModelicaSyntaxError,
+                f"{BAD}/EndName/EndName.mo:5:5: syntax error: 'end EndNameX;' closes class 'EndName' "
+                "(opened at line 1)"),
     "Unsupported": (UnsupportedConstructError,
                     "Unsupported: unsupported construct: when-equation (events are not supported)"),
 }
@@ -41,6 +51,32 @@ def test_bad_model_gives_exact_message_and_no_file(name, tmp_path):
         build([name], out_dir=out, roots=[BAD / name])
     assert str(info.value) == message
     assert not out.exists() or list(out.iterdir()) == []
+
+
+def test_undeclared_name_in_a_base_class_points_to_the_base(tmp_path):
+    with pytest.raises(UndeclaredNameError) as info:
+        build(["UndeclaredInBase.Child"], out_dir=tmp_path, roots=[BAD / "UndeclaredInBase"])
+    assert str(info.value) == (f"{BAD}/UndeclaredInBase/UndeclaredInBase/Base.mo:5:13: undeclared "
+                               "variable 'rate' in UndeclaredInBase.Child; close names: ratee")
+
+
+def test_end_names_are_checked_through_comments_strings_and_short_classes(tmp_path):
+    from cosim.compiler.diagnostics import file_classes
+
+    text = """within P;
+package Q "end X; in a string"
+  type Angle = Real(unit = "rad");  // end Y; in a comment
+  model M
+    Real x;
+  equation
+    if x > 0 then x = 1; else x = 2; end if;
+  end M;
+  /* end Z; */
+end Q;
+"""
+    assert file_classes(tmp_path / "Q.mo", text) == ["P.Q", "P.Q.M"]
+    with pytest.raises(ModelicaSyntaxError, match=r"Q.mo:3:7: syntax error: 'end N;' closes class 'M'"):
+        file_classes(tmp_path / "Q.mo", "package Q\n  model M\n  end N;\nend Q;\n")
 
 
 def test_unknown_class_lists_close_names(tmp_path):

@@ -19,7 +19,8 @@ from pymoca.backends.casadi import generator as pm_gen
 from pymoca.tree import ModelicaError, flatten
 
 from cosim.compiler.flatmodel import FlatModel, Variable
-from cosim.compiler.library import find_class
+from cosim.compiler.diagnostics import undeclared_name_error, unknown_function_error
+from cosim.compiler.library import find_class, source_files
 from cosim.errors import UnknownClassError, UnsupportedConstructError
 
 __all__ = ["flatten_class"]
@@ -141,10 +142,47 @@ def _generate(tree, class_name):
     original = _safe_function_names()
     try:
         pm_gen.GeneratorWalker().walk(gen, flat)
+    except KeyError as exc:
+        raise _undeclared(tree, class_name, flat, exc) from None
+    except Exception as exc:  # pymoca raises a bare Exception for an unknown function
+        if not str(exc).startswith("Unknown function "):
+            raise
+        name = str(exc).removeprefix("Unknown function ").strip()
+        raise unknown_function_error(name, class_name, source_files(tree, _lineage(tree, class_name)),
+                                     _function_names(tree)) from None
     finally:
         ca.Function.__init__ = original
     gen.model.simplify({"expand_vectors": True})
     return flat, gen.model
+
+
+def _lineage(tree, class_name, seen=None):
+    """``class_name`` and every class it extends, directly or not (full names)."""
+    seen = [] if seen is None else seen
+    if class_name in seen:
+        return seen
+    seen.append(class_name)
+    cls = find_class(tree, class_name)
+    for ext in getattr(cls, "extends", []):
+        base_name, _ = _find_base(tree, class_name.rpartition(".")[0], ext.component)
+        if base_name:
+            _lineage(tree, base_name, seen)
+    return seen
+
+
+def _undeclared(tree, class_name, flat, exc):
+    """A KeyError of pymoca's generator as the error naming the undeclared name and its line."""
+    name = exc.args[0] if exc.args and isinstance(exc.args[0], str) else None
+    declared = flat.classes[class_name].symbols
+    if name is None or name in declared:
+        return exc
+    return undeclared_name_error(name, class_name, source_files(tree, _lineage(tree, class_name)), declared)
+
+
+def _function_names(tree):
+    """Short names of the functions the library defines (for close-name hints)."""
+    files = getattr(tree, "source_files", {})
+    return [n.rpartition(".")[2] for n in files if find_class(tree, n).type == "function"]
 
 
 def _reject_unsupported(flat, class_name):

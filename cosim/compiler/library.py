@@ -6,9 +6,10 @@ from pathlib import Path
 from pymoca import ast
 from pymoca import parser as pm_parser
 
+from cosim.compiler.diagnostics import file_classes
 from cosim.errors import ModelicaSyntaxError, UnknownClassError
 
-__all__ = ["DEFAULT_LIBRARY", "parse_library", "find_class", "list_models"]
+__all__ = ["DEFAULT_LIBRARY", "parse_library", "source_files", "find_class", "list_models"]
 
 DEFAULT_LIBRARY = Path(__file__).resolve().parents[2] / "modelica"
 
@@ -33,22 +34,32 @@ def parse_library(roots=(DEFAULT_LIBRARY,)):
     Returns
     -------
     pymoca.ast.Tree
-        The merged tree; ``within`` clauses place each file's classes.
+        The merged tree; ``within`` clauses place each file's classes. Its ``source_files``
+        maps each class name to the file that defines it.
 
     Raises
     ------
     ModelicaSyntaxError
-        With the file, line and column of the first file that does not parse.
+        With the file, line and column of the first file that does not parse, or whose ``end``
+        names another class than the one it closes.
     """
     tree = ast.Tree()
+    tree.source_files = {}
     for path in _mo_files(roots):
         try:
             parsed = pm_parser.parse_file(path)
         except pm_parser.ModelicaSyntaxError as exc:
             _, line, column = exc.args[1][:3]
             raise ModelicaSyntaxError(path, line, column, exc.args[0]) from None
+        tree.source_files.update(dict.fromkeys(file_classes(path), Path(path)))
         tree.extend(parsed)
     return tree
+
+
+def source_files(tree, class_names):
+    """The files that define ``class_names`` (those of a tree from :func:`parse_library`)."""
+    files = getattr(tree, "source_files", {})
+    return list(dict.fromkeys(files[n] for n in class_names if n in files))
 
 
 def _walk(cls, prefix=""):

@@ -1,0 +1,2 @@
+package UndeclaredInBase "a base class that uses an undeclared name"
+end UndeclaredInBase;

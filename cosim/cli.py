@@ -7,6 +7,7 @@
 import argparse
 import sys
 import time
+import traceback
 
 from cosim.errors import CosimError
 
@@ -140,6 +141,7 @@ def _beam_data(args):
 
 def _parser():
     parser = argparse.ArgumentParser(prog="cosim", description="FlexArm CoSim")
+    parser.add_argument("--debug", action="store_true", help="show the traceback of an error")
     sub = parser.add_subparsers(dest="command", required=True)
     build = sub.add_parser("build", help="compile Modelica classes to FMI 2.0 FMUs")
     build.add_argument("models", nargs="*", help="full class names (default: every model of FlexArms)")
@@ -172,14 +174,31 @@ def _parser():
     return parser
 
 
+def _fail(args, message, code):
+    """One line on stderr (and the traceback with --debug); the exit code."""
+    if getattr(args, "debug", False):
+        traceback.print_exc()
+    print(f"cosim {args.command}: {message}", file=sys.stderr)
+    return code
+
+
 def main(argv=None):
-    """Entry point of the ``cosim`` console script."""
+    """Entry point of the ``cosim`` console script.
+
+    Every failure ends in one line on stderr and exit code 1 (130 on Ctrl-C); ``--debug`` adds
+    the traceback.
+    """
     args = _parser().parse_args(argv)
     try:
         return args.func(args)
+    except KeyboardInterrupt:
+        return _fail(args, "interrupted", 130)
     except CosimError as exc:
-        print(f"cosim {args.command}: error: {exc}", file=sys.stderr)
-        return 1
+        return _fail(args, f"error: {exc}", 1)
+    except OSError as exc:
+        return _fail(args, f"error: {exc.strerror or exc}" + (f": {exc.filename}" if exc.filename else ""), 1)
+    except Exception as exc:  # a bug, or input nothing checked: still one line
+        return _fail(args, f"internal error: {type(exc).__name__}: {exc} (--debug shows the traceback)", 1)
 
 
 if __name__ == "__main__":

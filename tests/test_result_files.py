@@ -1,5 +1,5 @@
-"""result.mat in the Dymola / OpenModelica layout, read back by DyMat (an independent reader),
-scipy.io.loadmat and our own reader."""
+"""Result files: result.mat in the Dymola / OpenModelica layout, read back by DyMat (an independent
+reader), scipy.io.loadmat and our own reader; and the permissions of written results."""
 
 import numpy as np
 import pytest
@@ -51,3 +51,17 @@ def test_time_must_come_first(tmp_path):
     with pytest.raises(ValueError, match="first column must be 'time'"):
         write_dymola_mat(tmp_path / "r.mat", data)
     assert not list(tmp_path.iterdir())
+
+
+def test_results_get_the_users_umask(tmp_path):
+    import os
+
+    from cosim.traces.io import write_csv
+
+    old = os.umask(0o027)
+    try:
+        write_csv(tmp_path / "r.csv", _result()[["time", "plant.q"]])
+        write_dymola_mat(tmp_path / "r.mat", _result())
+    finally:
+        os.umask(old)
+    assert {oct(p.stat().st_mode & 0o777) for p in tmp_path.iterdir()} == {oct(0o640)}

@@ -91,7 +91,8 @@ def _simulate(scenario, fmu_dir):
     with _system(scenario, table, fmu_dir) as system:
         run = simulate(system, sim.get("start", 0.0), sim["stop"], sim["step"],
                        sim.get("algorithm", "gauss-seidel"))
-    metrics = compute_metrics(run.data, scenario["metrics"], run) if "metrics" in scenario.settings else {}
+        held = {t.name: t.time for t in system.tables.values() if t.interpolation == "hold"}
+    metrics = compute_metrics(run.data, scenario["metrics"], run, held) if "metrics" in scenario.settings else {}
     if run.error:
         metrics["error"] = run.error
     return table, run, metrics

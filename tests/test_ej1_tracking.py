@@ -97,3 +97,13 @@ def test_model_exchange_plant_matches_cosimulation_plant(ej1, tmp_path):
     me = read_csv(tmp_path / "ej1_tracking" / "result.csv")
     cs = read_csv(folder / "result.csv")
     assert np.max(np.abs(me["plant.q"] - cs["plant.q"])) <= 1e-6
+
+
+def test_multi_rate_tracking_error_is_measured_on_the_controller_samples(tmp_path):
+    # Controller and table at 2 ms: q_d is held for two 1 ms rows. Compared at every row the
+    # hold alone would count 3.9e-3 rad (q' x 1 ms); on the 2 ms samples the error is the
+    # sampled loop's own, the same order as the 1 ms run's 3.6e-6 rad.
+    metrics = run_scenario("ej1_tracking", results=tmp_path,
+                           overrides={"components.controller.every": 2, "variants": {}})
+    assert metrics["metrics_grid"] == "the 751 sample instants of held table(s) feedforward (of 1501 rows)"
+    assert metrics["max_tracking_error"] < 3e-5

@@ -66,3 +66,23 @@ def test_bad_T_end(trace):
         metrics(trace, T_end="torque_end", torque=[])
     with pytest.raises(ScenarioError, match=r"the torque \(y_d\) still acts at the end of the run \(t = 3 s\)"):
         metrics(trace, T_end="torque_end", torque=["y_d"])
+
+
+def test_a_held_desired_signal_is_compared_on_its_sample_instants():
+    # y follows the ramp t exactly; y_d is the ramp held over 2 ms samples (a controller at
+    # every = 2). On every 1 ms row the hold would count as an error of 1 ms of ramp.
+    t = np.round(np.arange(0, 1 + H / 2, H), 12)
+    samples = t[::2]
+    data = np.zeros(len(t), dtype=[("time", float), ("y", float), ("ff.y_d", float)])
+    data["time"], data["y"] = t, t
+    data["ff.y_d"] = samples[np.searchsorted(samples, t + 1e-12, side="right") - 1]
+    run = RunResult(data, True, None, len(t) - 1, 0.0)
+    spec = {"y": ["y"], "y_d": ["ff.y_d"], "T_end": 1.0}
+    every_row = compute_metrics(data, spec, run)
+    assert every_row["max_tracking_error"] == pytest.approx(H, rel=1e-9)
+    assert every_row["metrics_grid"] == "every row"
+    held = compute_metrics(data, spec, run, held_tables={"ff": samples})
+    assert held["max_tracking_error"] == 0.0
+    assert held["metrics_grid"] == "the 501 sample instants of held table(s) ff (of 1001 rows)"
+    other = compute_metrics(data, spec, run, held_tables={"other_table": samples})
+    assert other["metrics_grid"] == "every row"

@@ -4,7 +4,7 @@ import numpy as np
 
 from cosim.errors import ScenarioError
 
-__all__ = ["compute_metrics"]
+__all__ = ["compute_metrics", "tracking_grid"]
 
 
 def _column(data, name):
@@ -25,6 +25,40 @@ def _deformation(data, spec):
 def _tracking(data, ys, yds):
     err = np.stack([_column(data, y) - _column(data, yd) for y, yd in zip(ys, yds)])
     return float(np.max(np.abs(err))), float(np.sqrt(np.mean(err ** 2)))
+
+
+def tracking_grid(data, yds, held_tables=None):
+    """The rows on which the tracking error is measured, and their description.
+
+    A desired signal from a table held between its samples (``interpolation = "hold"``, a
+    controller at ``every = m``) is a staircase: between two samples it is the previous sample's
+    value, not the desired path, so comparing it with y at every base row would count the hold as
+    a tracking error. Those y_d are compared on their table's own sample instants (and after its
+    last row, where it is held at rest); every other y_d on every row.
+
+    Parameters
+    ----------
+    data : numpy structured array
+    yds : list of str
+        The desired signals, ``table.column``.
+    held_tables : dict, optional
+        ``{table name: sample times}`` of the tables held between samples.
+
+    Returns
+    -------
+    (ndarray of bool, str)
+    """
+    t = np.asarray(data["time"], dtype=float)
+    rows = np.ones(len(t), dtype=bool)
+    held = sorted({yd.split(".")[0] for yd in yds} & set(held_tables or {}))
+    for name in held:
+        times = np.asarray(held_tables[name], dtype=float)
+        k = np.clip(np.searchsorted(times, t), 0, len(times) - 1)
+        near = np.minimum(np.abs(times[k] - t), np.abs(times[np.maximum(k - 1, 0)] - t))
+        rows &= (near <= 1e-9 * np.maximum(1.0, np.abs(t))) | (t >= times[-1])
+    if rows.all():
+        return rows, "every row"
+    return rows, f"the {rows.sum()} sample instants of held table(s) {', '.join(held)} (of {len(t)} rows)"
 
 
 def _settling(t_after, y_after, final, move, t_end):
@@ -87,7 +121,7 @@ def _motion_end(data, spec):
     return float(t[acting[-1] + 1])
 
 
-def compute_metrics(data, spec, run):
+def compute_metrics(data, spec, run, held_tables=None):
     """The metrics dictionary.
 
     Parameters
@@ -99,15 +133,20 @@ def compute_metrics(data, spec, run):
         or [a, b] pairs), torque (list of names), T_end (s, or "torque_end": when the torque
         signals stop acting).
     run : RunResult
+    held_tables : dict, optional
+        ``{table name: sample times}`` of the tables held between samples: their y_d are
+        compared on those instants (:func:`tracking_grid`, reported as ``metrics_grid``).
     """
     ys, yds = spec["y"], spec["y_d"]
     t_end = _motion_end(data, spec)
-    max_err, rms_err = _tracking(data, ys, yds)
+    rows, grid = tracking_grid(data, yds, held_tables)
+    max_err, rms_err = _tracking(data[rows], ys, yds)
     overshoot, settling = _after_motion(data, ys, yds, t_end)
     torques = [np.max(np.abs(_column(data, n))) for n in spec.get("torque", [])]
     return {
         "max_tracking_error": max_err,
         "rms_tracking_error": rms_err,
+        "metrics_grid": grid,
         "overshoot": overshoot,
         "residual_vibration": _residual_vibration(data, spec.get("deformation", []), t_end),
         "settling_time": settling,

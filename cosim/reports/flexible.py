@@ -71,7 +71,7 @@ def write_table(rows, results=RESULTS):
 
 def _figure(path, panels, title):
     """panels: list of (ylabel, [(t, y, label, style)]) or (ylabel, curves, options) with options
-    ylim and yscale; one subplot each, shared time axis."""
+    ylim, yscale and (for yscale "symlog") linthresh; one subplot each, shared time axis."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -81,7 +81,8 @@ def _figure(path, panels, title):
         for t, y, label, style in curves:
             ax.plot(t, y, style, label=label, lw=1.2)
         options = options[0] if options else {}
-        ax.set_yscale(options.get("yscale", "linear"))
+        scale = options.get("yscale", "linear")
+        ax.set_yscale(scale, **({"linthresh": options["linthresh"]} if scale == "symlog" else {}))
         if "ylim" in options:
             ax.set_ylim(*options["ylim"])
         ax.set_ylabel(ylabel)
@@ -146,21 +147,33 @@ def _kwon_runs(results, out):
                                    (d["time"], d["plant.y_tip"] * inch, "4-mode plant", "-")]),
                      ("strain at base", [(d["time"], d["plant.strain_base"], "", "-")])],
                     "Kwon-Book Fig. 9: open-loop inverse torque on the 4-mode plant FMU")]
-    curves = []
-    for (label, name), style in zip(FIG10_CASES.items(), ("-", "--", "-.", ":")):
-        r = read_csv(Path(results) / name / "result.csv")
-        curves.append((r["time"], r["plant.y_tip"] * inch, label, style))
-    curves.append((r["time"], r["desired.y_tip_d[1]"] * inch, "desired", "k:"))
-    figs.append(_figure(out / "kwonbook_fig10_comparison.png", [("tip (in)", curves)],
-                        "Kwon-Book Fig. 10: feedback cases at 150 Hz, hub friction in the plant"))
+    figs.append(_kwon_fig10(results, out, inch))
     r = read_csv(Path(results) / "kb_inverse_joint_pd" / "result.csv")
+    joint_error = np.degrees(r["plant.theta_joint"] - r["desired.theta_d[1]"])
+    strain_error = r["plant.strain_base"] - r["desired.strain_base_d[1]"]
     figs.append(_figure(out / "kwonbook_fig12_joint_pd.png",
                         [("joint angle (deg)", [(r["time"], np.degrees(r["desired.theta_d[1]"]), "desired", ":"),
                                                 (r["time"], np.degrees(r["plant.theta_joint"]), "plant", "-")]),
+                         ("joint error (deg)", [(r["time"], joint_error, "plant - desired", "-")]),
                          ("strain at base", [(r["time"], r["desired.strain_base_d[1]"], "desired", ":"),
-                                             (r["time"], r["plant.strain_base"], "plant", "-")])],
+                                             (r["time"], r["plant.strain_base"], "plant", "-")]),
+                         ("strain error", [(r["time"], strain_error, "plant - desired", "-")])],
                         "Kwon-Book Fig. 12: inverse feedforward + joint PD, friction compensated"))
     return figs
+
+
+def _kwon_fig10(results, out, inch):
+    """Fig. 10 with an error panel on a symmetric log scale: the inverse cases (c), (d) follow the
+    desired tip to a few hundredths of an inch, invisible under it on the tip panel."""
+    curves, errors = [], []
+    for (label, name), style in zip(FIG10_CASES.items(), ("-", "--", "-.", ":")):
+        r = read_csv(Path(results) / name / "result.csv")
+        curves.append((r["time"], r["plant.y_tip"] * inch, label, style))
+        errors.append((r["time"], (r["plant.y_tip"] - r["desired.y_tip_d[1]"]) * inch, label, style))
+    curves.append((r["time"], r["desired.y_tip_d[1]"] * inch, "desired", "k:"))
+    return _figure(out / "kwonbook_fig10_comparison.png",
+                   [("tip (in)", curves), ("tip error (in)", errors, {"yscale": "symlog", "linthresh": 1e-2})],
+                   "Kwon-Book Fig. 10: feedback cases at 150 Hz, hub friction in the plant")
 
 
 def _kwon_rest_tails(results, out):

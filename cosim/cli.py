@@ -1,13 +1,17 @@
 """Command line.
 
 ``cosim build [MODEL ...] [--compiler auto|casadi|omc]``, ``cosim plan|run|compare|bless SCENARIO``,
-``cosim run --all``, ``cosim regress``, ``cosim ssp export|import``.
+``cosim run --all``, ``cosim regress``, ``cosim ssp export|import``, ``cosim list``,
+``cosim info MODEL|FMU``.
 """
 
 import argparse
+import io
+import os
 import sys
 import time
 import traceback
+from pathlib import Path
 
 from cosim.errors import CosimError
 
@@ -139,6 +143,28 @@ def _beam_data(args):
     return 0
 
 
+def _list(args):
+    from cosim.catalog import catalog
+
+    for kind, names in catalog().items():
+        print(f"{kind}:")
+        for name in names:
+            print(f"  {name}")
+    return 0
+
+
+def _info(args):
+    from cosim.catalog import describe_fmu, format_description
+    from cosim.runner import fmu_path
+
+    target = args.target
+    path = Path(target) if target.endswith(".fmu") else fmu_path({"model": target})
+    if not path.is_file():
+        raise CosimError(f"{path}: no such FMU")
+    print(format_description(path, *describe_fmu(path)))
+    return 0
+
+
 def _parser():
     parser = argparse.ArgumentParser(prog="cosim", description="FlexArm CoSim")
     parser.add_argument("--debug", action="store_true", help="show the traceback of an error")
@@ -169,6 +195,11 @@ def _parser():
     table1.set_defaults(func=_table1)
     report = sub.add_parser("report", help="print the comparison tables of the last runs")
     report.set_defaults(func=_report)
+    listing = sub.add_parser("list", help="the library's models and the shipped scenarios")
+    listing.set_defaults(func=_list)
+    info = sub.add_parser("info", help="an FMU's variables: causality, variability, type, unit, start")
+    info.add_argument("target", help="a Modelica class (built when missing) or an .fmu file")
+    info.set_defaults(func=_info)
     beam = sub.add_parser("beam-data", help="write the paper arms' modal data as FlexArms.Examples")
     beam.set_defaults(func=_beam_data)
     return parser
@@ -193,6 +224,12 @@ def main(argv=None):
         return args.func(args)
     except KeyboardInterrupt:
         return _fail(args, "interrupted", 130)
+    except BrokenPipeError:  # the reader went away (cosim list | head): stop quietly, as SIGPIPE would
+        try:  # so that the interpreter's last flush at exit does not fail again
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except (OSError, ValueError, AttributeError, io.UnsupportedOperation):
+            pass
+        return 141
     except CosimError as exc:
         return _fail(args, f"error: {exc}", 1)
     except OSError as exc:

@@ -30,3 +30,32 @@ def test_debug_adds_the_traceback(monkeypatch, capsys):
     code, err = _run_with(monkeypatch, capsys, ZeroDivisionError("division by zero"), "--debug")
     assert code == 1 and err.startswith("Traceback (most recent call last):")
     assert err.endswith("(--debug shows the traceback)\n")
+
+
+def test_list_names_models_and_scenarios(capsys):
+    assert cli.main(["list"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0] == "models:" and "  FlexArms.ElasticJoint.OneLink" in out
+    assert "scenarios:" in out and "  ej1_tracking" in out
+
+
+def test_info_lists_variables_with_causality_unit_and_start(library_fmus, capsys):
+    assert cli.main(["info", str(library_fmus["FlexArms.ElasticJoint.OneLink"])]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("FlexArms_ElasticJoint_OneLink.fmu: FlexArms.ElasticJoint.OneLink (FMI 2.0, "
+                               "ModelExchange + CoSimulation")
+    assert lines[1].split() == ["name", "causality", "variability", "type", "unit", "start", "description"]
+    assert ["tau", "input", "continuous", "Real", "N.m", "0.0", "motor", "torque"] in [l.split() for l in lines]
+
+
+def test_info_on_a_missing_or_broken_fmu_is_one_line(tmp_path, capsys):
+    assert cli.main(["info", str(tmp_path / "none.fmu")]) == 1
+    assert capsys.readouterr().err == f"cosim info: error: {tmp_path / 'none.fmu'}: no such FMU\n"
+    (tmp_path / "bad.fmu").write_text("not a zip")
+    assert cli.main(["info", str(tmp_path / "bad.fmu")]) == 1
+    assert capsys.readouterr().err.startswith(f"cosim info: error: {tmp_path / 'bad.fmu'}: not a readable FMU")
+
+
+def test_a_closed_pipe_ends_quietly(monkeypatch, capsys):
+    code, err = _run_with(monkeypatch, capsys, BrokenPipeError())
+    assert code == 141 and err == ""

@@ -9,7 +9,7 @@ from fmpy import read_model_description
 
 from cosim.errors import CosimError
 
-__all__ = ["catalog", "describe_fmu", "format_description"]
+__all__ = ["catalog", "describe_fmu", "format_description", "variable_unit"]
 
 
 def catalog():
@@ -24,7 +24,8 @@ def _start(var):
     return "" if var.start is None else str(var.start)
 
 
-def _unit(var):
+def variable_unit(var):
+    """The unit of an fmpy model variable, its own or its declared type's ("" when none)."""
     return var.unit or (var.declaredType.unit if var.declaredType is not None else None) or ""
 
 
@@ -46,7 +47,7 @@ def describe_fmu(path):
     header = {"fmi_version": md.fmiVersion, "model_name": md.modelName, "interfaces": interfaces,
               "guid": md.guid, "generation_tool": md.generationTool or ""}
     rows = [{"name": v.name, "causality": v.causality, "variability": v.variability, "type": v.type,
-             "unit": _unit(v), "start": _start(v), "description": v.description or ""}
+             "unit": variable_unit(v), "start": _start(v), "description": v.description or ""}
             for v in md.modelVariables]
     return header, rows
 

@@ -6,6 +6,7 @@
 """
 
 import argparse
+import functools
 import io
 import os
 import sys
@@ -166,9 +167,12 @@ def _info(args):
 
 
 def _parser():
-    parser = argparse.ArgumentParser(prog="cosim", description="FlexArm CoSim")
-    parser.add_argument("--debug", action="store_true", help="show the traceback of an error")
+    debug = argparse.ArgumentParser(add_help=False)
+    debug.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                       help="show the traceback of an error")
+    parser = argparse.ArgumentParser(prog="cosim", description="FlexArm CoSim", parents=[debug])
     sub = parser.add_subparsers(dest="command", required=True)
+    sub.add_parser = functools.partial(sub.add_parser, parents=[debug])  # --debug after the command too
     build = sub.add_parser("build", help="compile Modelica classes to FMI 2.0 FMUs")
     build.add_argument("models", nargs="*", help="full class names (default: every model of FlexArms)")
     build.add_argument("--compiler", default="auto", choices=("auto", "casadi", "omc"),

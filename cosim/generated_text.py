@@ -3,29 +3,32 @@
 Files that the package generates and the repository stores (the example arms written by
 ``cosim beam-data``, the linearizing controller) hold numbers computed with libm and BLAS, whose
 last bits differ from one machine to the next. :func:`numeric_mismatches` checks such a file
-against a freshly generated text: everything but the numbers must be equal, and each pair of
-numbers must agree within
+against a freshly generated text: everything but the numbers must be equal, integers (no point,
+no exponent: indices, sizes) must be equal, and every other pair of numbers a, b must agree within
 
-    two units in the 12th significant digit of the larger  +  ``rtol`` * the largest magnitude
-    on that line,
+    two units in the 12th significant digit of max(|a|, |b|)  +  1e-11 max(|a|, |b|)  +  1e-13 S,
 
-so a number that rounds the other way on another machine passes, while a number that really
-changed (a new parameter, another fit) fails. Integers (no point, no exponent: indices, sizes)
-must be equal. Numbers that a generator prints with fewer digits on purpose (the frequencies in a
-Documentation string, 4 decimals) are held to the same tolerance: they fail only if a machine puts
-the value within about 1e-15 of a rounding boundary of that shorter format.
+S being the largest magnitude on that line. The first two terms let a number that rounds the
+other way on another machine pass, while a real change (a new parameter, another fit: 1e-6 and
+more) fails, however small the number is next to its neighbours. The last term is a floor for
+noise-level entries (a computed 1e-18 where the exact value is 0, next to 1.0); a noise-level
+number alone on its line has no such floor. Numbers that a generator prints with fewer digits on
+purpose (frequencies in a Documentation string, 4 decimals) are held to the same tolerance: they
+fail only if a machine puts the value within about 1e-15 of a rounding boundary of that format.
 """
 
 import math
 import re
 
-__all__ = ["numeric_mismatches", "format_number", "SIGNIFICANT_DIGITS", "LINE_RTOL"]
+__all__ = ["numeric_mismatches", "format_number", "SIGNIFICANT_DIGITS", "RTOL", "LINE_RTOL"]
 
 SIGNIFICANT_DIGITS = 12
 # Rounding to 12 significant digits moves a number by at most 5e-12 of itself; machines were seen
-# to differ by 4e-15 (issue 11). 1e-11 of the line's scale covers both with a margin, and keeps
-# noise-level entries (a computed 1e-18 next to 1.0) from failing, while a 1e-6 change fails.
-LINE_RTOL = 1e-11
+# to differ by 4e-15 of it (issue 11). 1e-11 of the number covers both with a margin.
+RTOL = 1e-11
+# Noise-level entries move by ~1e-16 of their neighbours' magnitude; 1e-13 of the line's largest
+# number covers that, and is below what a 1e-6 change of any entry above 1e-7 of it amounts to.
+LINE_RTOL = 1e-13
 
 _NUMBER = re.compile(r"(?<![\w.])[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 
@@ -40,8 +43,11 @@ def format_number(value, digits=SIGNIFICANT_DIGITS):
     >>> format_number(3.0)
     '3.0'
     """
-    text = f"{float(value):.{digits}g}"
-    return text if any(c in text for c in ".eEn") else text + ".0"
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"{value} has no Modelica literal")
+    text = f"{value:.{digits}g}"
+    return text if any(c in text for c in ".eE") else text + ".0"
 
 
 def _is_integer(token):
@@ -49,10 +55,11 @@ def _is_integer(token):
 
 
 def _allowed(a, b, scale, rtol):
-    """Two units in the SIGNIFICANT_DIGITS-th digit of the larger of a, b, plus rtol * scale."""
+    """Two units in the SIGNIFICANT_DIGITS-th digit of the larger of a, b, plus RTOL of it, plus
+    ``rtol`` * scale."""
     magnitude = max(abs(a), abs(b))
     unit = 10.0 ** (math.floor(math.log10(magnitude)) - (SIGNIFICANT_DIGITS - 1)) if magnitude else 0.0
-    return 2 * unit + rtol * scale
+    return 2 * unit + RTOL * magnitude + rtol * scale
 
 
 def _split(line):
@@ -86,8 +93,7 @@ def numeric_mismatches(written, expected, *, rtol=LINE_RTOL):
     written, expected : str
         The two texts, compared line by line.
     rtol : float
-        Allowed difference relative to the largest magnitude on the line, on top of two units in
-        the 12th significant digit.
+        The noise floor, relative to the largest magnitude on the line (see the module text).
 
     Returns
     -------

@@ -146,15 +146,21 @@ def _reference_path(name, references):
 
 
 def _signal_units(scenario, fmu_dir=FMUS):
-    """``{"component.variable": unit}`` for the compared signals, from the FMUs' model descriptions."""
+    """``{"component.variable": unit}`` for the compared signals, from the FMUs that exist (a plot
+    label: nothing is built for it, and a missing FMU just gives no units)."""
     from fmpy import read_model_description
+
+    from cosim.catalog import variable_unit
 
     units = {}
     for comp, settings in scenario["components"].items():
-        for var in read_model_description(str(fmu_path(settings, fmu_dir))).modelVariables:
-            unit = var.unit or (var.declaredType.unit if var.declaredType is not None else None)
-            if unit:
-                units[f"{comp}.{var.name}"] = unit
+        path = Path(settings["fmu"]) if "fmu" in settings else \
+            Path(fmu_dir) / (settings.get("model", "").replace(".", "_") + ".fmu")
+        if not path.is_file():
+            continue
+        for var in read_model_description(str(path)).modelVariables:
+            if variable_unit(var):
+                units[f"{comp}.{var.name}"] = variable_unit(var)
     return {name: units[name] for name in scenario["compare"]["signals"] if name in units}
 
 

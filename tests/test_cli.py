@@ -59,3 +59,11 @@ def test_info_on_a_missing_or_broken_fmu_is_one_line(tmp_path, capsys):
 def test_a_closed_pipe_ends_quietly(monkeypatch, capsys):
     code, err = _run_with(monkeypatch, capsys, BrokenPipeError())
     assert code == 141 and err == ""
+
+
+def test_debug_also_after_the_command(monkeypatch, capsys):
+    code, err = _run_with(monkeypatch, capsys, ZeroDivisionError("x"))
+    assert "Traceback" not in err
+    monkeypatch.setattr(cli, "_table1", lambda args: 1 / 0)
+    assert cli.main(["table1", "--debug"]) == 1
+    assert capsys.readouterr().err.startswith("Traceback (most recent call last):")

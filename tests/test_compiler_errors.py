@@ -75,8 +75,49 @@ package Q "end X; in a string"
 end Q;
 """
     assert file_classes(tmp_path / "Q.mo", text) == ["P.Q", "P.Q.M"]
+    operators = """package R
+  operator record C
+    Real re;
+    operator '+'
+      function add
+        input C a; input C b; output C c;
+      algorithm
+        c := C(a.re + b.re);
+      end add;
+    end '+';
+  end C;
+  operator plus
+  end plus;
+  model M
+    Real y = apply(function h(k = 2), 1.0);
+  end M;
+end R;
+"""
+    assert file_classes(tmp_path / "R.mo", operators) == ["R", "R.C", "R.C.add", "R.plus", "R.M"]
     with pytest.raises(ModelicaSyntaxError, match=r"Q.mo:3:7: syntax error: 'end N;' closes class 'M'"):
         file_classes(tmp_path / "Q.mo", "package Q\n  model M\n  end N;\nend Q;\n")
+
+
+def test_undeclared_name_is_looked_for_in_its_own_class(tmp_path):
+    # model A declares 'gain', model M of the same file uses it undeclared: the error points at M
+    (tmp_path / "P").mkdir()
+    (tmp_path / "P" / "package.mo").write_text("""package P
+  model A
+    parameter Real gain = 2;
+    Real x(start = 1, fixed = true);
+  equation
+    der(x) = -gain * x;
+  end A;
+  model M
+    Real x(start = 1, fixed = true);
+  equation
+    der(x) = -gain * x;
+  end M;
+end P;
+""")
+    with pytest.raises(UndeclaredNameError) as info:
+        build(["P.M"], out_dir=tmp_path / "out", roots=[tmp_path / "P"])
+    assert str(info.value).startswith(f"{tmp_path}/P/package.mo:11:15: undeclared variable 'gain' in P.M")
 
 
 def test_unknown_class_lists_close_names(tmp_path):

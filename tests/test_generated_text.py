@@ -13,6 +13,12 @@ def test_format_number_writes_twelve_significant_digits(value, text):
     assert abs(float(text) - value) <= 5e-12 * abs(value)
 
 
+@pytest.mark.parametrize("value", [float("inf"), float("nan")])
+def test_format_number_refuses_what_modelica_cannot_write(value):
+    with pytest.raises(ValueError, match="no Modelica literal"):
+        format_number(value)
+
+
 def test_numbers_that_round_the_other_way_agree():
     # the 12th digit flipped, a noise-level entry next to 1.0, a 4-decimal frequency equal
     assert numeric_mismatches("x = {0.303800000001, 1e-18, 1.0}; f = 4.7175 Hz",
@@ -22,6 +28,8 @@ def test_numbers_that_round_the_other_way_agree():
 @pytest.mark.parametrize("written, expected, reason", [
     ("x = 0.3038003038;", "x = 0.3038;", "line 1: 0.3038003038 != 0.3038"),   # 1e-6 relative
     ("x[2] = 1.0;", "x[1] = 1.0;", "line 1: 2 != 1"),                        # integers exact
+    ("K = {0.0010024, 240310.4}", "K = {0.001, 240310.4}", "line 1: 0.0010024 != 0.001"),  # small entry
+    ("K = {2e-06, 240310.4}", "K = {0.0, 240310.4}", "line 1: 2e-06 != 0.0"),            # next to a big one
     ("y = 1.0;", "x = 1.0;", "line 1: text differs"),
     ("x = 1.0;\n", "x = 1.0;\ny = 2.0;\n", "1 lines written, 2 expected"),
 ])

@@ -86,3 +86,13 @@ def test_a_held_desired_signal_is_compared_on_its_sample_instants():
     assert held["metrics_grid"] == "the 501 sample instants of held table(s) ff (of 1001 rows)"
     other = compute_metrics(data, spec, run, held_tables={"other_table": samples})
     assert other["metrics_grid"] == "every row"
+
+
+def test_held_samples_off_the_grid_fall_back_to_every_row_and_say_so():
+    t = np.round(np.arange(0, 1 + H / 2, H), 12)
+    data = np.zeros(len(t), dtype=[("time", float), ("y", float), ("ff.y_d", float)])
+    data["time"], data["y"], data["ff.y_d"] = t, t, t
+    run = RunResult(data, True, None, len(t) - 1, 0.0)
+    off_grid = np.arange(0.0005, 0.9, 0.002)  # between the rows
+    m = compute_metrics(data, {"y": ["y"], "y_d": ["ff.y_d"], "T_end": 1.0}, run, held_tables={"ff": off_grid})
+    assert m["metrics_grid"] == "every row (the samples of held table 'ff' do not fall on the recorded rows)"

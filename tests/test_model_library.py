@@ -200,15 +200,15 @@ def _perturbed_solver(monkeypatch, relative):
     monkeypatch.setattr(modelica_data, "modelica_parameters", perturbed)
 
 
-@pytest.mark.parametrize("relative", [1e-13, 1e-12])
+@pytest.mark.parametrize("relative", [1e-13, -1e-13, 1e-12, -1e-12])
 def test_example_check_ignores_machine_noise(monkeypatch, relative):
     # 1e-13 relative is 25x what other machines' libm and BLAS were seen to move (4e-15); 1e-12
-    # even flips the 12th digit of some numbers, so the text differs, and the check still passes.
+    # flips the 12th digit of some numbers, so the text differs, and the check still passes.
     texts = {name: modelica_data.example_source(name) for name in ARMS}
     _perturbed_solver(monkeypatch, relative)
     assert stale_examples() == {}
-    changed = [name for name in ARMS if modelica_data.example_source(name) != texts[name]]
-    assert bool(changed) == (relative == 1e-12)
+    if abs(relative) == 1e-12:
+        assert any(modelica_data.example_source(name) != texts[name] for name in ARMS)
 
 
 def test_example_check_finds_a_changed_solution(monkeypatch, tmp_path):

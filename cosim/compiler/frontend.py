@@ -20,7 +20,7 @@ from pymoca.tree import ModelicaError, flatten
 
 from cosim.compiler.flatmodel import FlatModel, Variable
 from cosim.compiler.diagnostics import undeclared_name_error, unknown_function_error
-from cosim.compiler.library import find_class, source_files
+from cosim.compiler.library import find_class, function_names, source_places
 from cosim.errors import UnknownClassError, UnsupportedConstructError
 
 __all__ = ["flatten_class"]
@@ -148,8 +148,8 @@ def _generate(tree, class_name):
         if not str(exc).startswith("Unknown function "):
             raise
         name = str(exc).removeprefix("Unknown function ").strip()
-        raise unknown_function_error(name, class_name, source_files(tree, _lineage(tree, class_name)),
-                                     _function_names(tree)) from None
+        raise unknown_function_error(name, class_name, source_places(tree, _lineage(tree, class_name)),
+                                     function_names(tree)) from None
     finally:
         ca.Function.__init__ = original
     gen.model.simplify({"expand_vectors": True})
@@ -176,13 +176,7 @@ def _undeclared(tree, class_name, flat, exc):
     declared = flat.classes[class_name].symbols
     if name is None or name in declared:
         return exc
-    return undeclared_name_error(name, class_name, source_files(tree, _lineage(tree, class_name)), declared)
-
-
-def _function_names(tree):
-    """Short names of the functions the library defines (for close-name hints)."""
-    files = getattr(tree, "source_files", {})
-    return [n.rpartition(".")[2] for n in files if find_class(tree, n).type == "function"]
+    return undeclared_name_error(name, class_name, source_places(tree, _lineage(tree, class_name)), declared)
 
 
 def _reject_unsupported(flat, class_name):

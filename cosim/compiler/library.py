@@ -6,10 +6,10 @@ from pathlib import Path
 from pymoca import ast
 from pymoca import parser as pm_parser
 
-from cosim.compiler.diagnostics import file_classes
+from cosim.compiler.diagnostics import class_spans
 from cosim.errors import ModelicaSyntaxError, UnknownClassError
 
-__all__ = ["DEFAULT_LIBRARY", "parse_library", "source_files", "find_class", "list_models"]
+__all__ = ["DEFAULT_LIBRARY", "parse_library", "source_places", "function_names", "find_class", "list_models"]
 
 DEFAULT_LIBRARY = Path(__file__).resolve().parents[2] / "modelica"
 
@@ -34,8 +34,8 @@ def parse_library(roots=(DEFAULT_LIBRARY,)):
     Returns
     -------
     pymoca.ast.Tree
-        The merged tree; ``within`` clauses place each file's classes. Its ``source_files``
-        maps each class name to the file that defines it.
+        The merged tree; ``within`` clauses place each file's classes. Its ``source_spans``
+        maps each class name to ``(file, start, end)`` of its text.
 
     Raises
     ------
@@ -44,22 +44,27 @@ def parse_library(roots=(DEFAULT_LIBRARY,)):
         names another class than the one it closes.
     """
     tree = ast.Tree()
-    tree.source_files = {}
+    tree.source_spans = {}
     for path in _mo_files(roots):
         try:
             parsed = pm_parser.parse_file(path)
         except pm_parser.ModelicaSyntaxError as exc:
             _, line, column = exc.args[1][:3]
             raise ModelicaSyntaxError(path, line, column, exc.args[0]) from None
-        tree.source_files.update(dict.fromkeys(file_classes(path), Path(path)))
+        tree.source_spans.update({name: (Path(path), *span) for name, span in class_spans(path).items()})
         tree.extend(parsed)
     return tree
 
 
-def source_files(tree, class_names):
-    """The files that define ``class_names`` (those of a tree from :func:`parse_library`)."""
-    files = getattr(tree, "source_files", {})
-    return list(dict.fromkeys(files[n] for n in class_names if n in files))
+def source_places(tree, class_names):
+    """``(path, start, end)`` of each of ``class_names`` in its file (a tree of :func:`parse_library`)."""
+    spans = getattr(tree, "source_spans", {})
+    return [spans[name] for name in class_names if name in spans]
+
+
+def function_names(tree):
+    """Short names of the functions the library defines."""
+    return sorted({name.rpartition(".")[2] for name, cls in _walk(tree) if cls.type == "function"})
 
 
 def _walk(cls, prefix=""):

@@ -28,6 +28,8 @@ class SignalReport:
     reference: np.ndarray
     lower: np.ndarray
     upper: np.ndarray
+    outside_time: np.ndarray = None
+    outside: np.ndarray = None
 
 
 def _tube(folder, name):
@@ -44,13 +46,15 @@ def _compare_one(name, result, reference, tolerances):
         pyfunnel.compareAndReport(list(map(float, reference["time"])), list(map(float, reference[name])),
                                   list(map(float, result["time"])), list(map(float, result[name])),
                                   outputDirectory=out, **tolerances)
-        errors = read_csv(Path(out) / "errors.csv")["y"]
+        errors = read_csv(Path(out) / "errors.csv")
         (lx, ly), (ux, uy) = _tube(out, "lowerBound.csv"), _tube(out, "upperBound.csv")
     lower = np.interp(reference["time"], lx, ly)
     upper = np.interp(reference["time"], ux, uy)
-    worst = float(np.max(np.abs(errors))) if len(errors) else 0.0
+    distance = errors["y"]
+    worst = float(np.max(np.abs(distance))) if len(distance) else 0.0
+    out_of_tube = distance != 0
     return SignalReport(name, worst == 0.0, worst, result["time"], result[name], reference["time"],
-                        reference[name], lower, upper)
+                        reference[name], lower, upper, errors["x"][out_of_tube], distance[out_of_tube])
 
 
 def compare_traces(result, reference, signals, tolerances):
@@ -81,7 +85,7 @@ def _label(name, units):
 
 def _plot_signal(ax_value, ax_error, rep, units):
     """Upper panel: result, reference and tube; lower panel: result - reference inside the
-    tube's band around the reference, points outside the tube in red."""
+    tube's band around the reference, the points pyfunnel found outside the tube in red."""
     ax_value.fill_between(rep.reference_time, rep.lower, rep.upper, color="0.8", label="tube")
     ax_value.plot(rep.reference_time, rep.reference, "k--", lw=1, label="reference")
     ax_value.plot(rep.time, rep.result, "C0", lw=1, label="result")
@@ -93,8 +97,10 @@ def _plot_signal(ax_value, ax_error, rep, units):
     ax_error.fill_between(rep.reference_time, rep.lower - rep.reference, rep.upper - rep.reference,
                           color="0.8", label="tube - reference")
     ax_error.plot(rep.reference_time, error, "C0", lw=1, label="result - reference")
-    outside = (result < rep.lower) | (result > rep.upper)
-    ax_error.plot(rep.reference_time[outside], error[outside], "C3.", ms=3, label="outside the tube")
+    if rep.outside_time is not None and len(rep.outside_time):  # pyfunnel's own verdict, at its points
+        at = np.interp(rep.outside_time, rep.time, rep.result) - np.interp(rep.outside_time, rep.reference_time,
+                                                                           rep.reference)
+        ax_error.plot(rep.outside_time, at, "C3.", ms=3, label="outside the tube")
     ax_error.axhline(0.0, color="k", lw=0.5)
     ax_error.set_ylabel("error" + (f" [{units[rep.name]}]" if (units or {}).get(rep.name) else ""), fontsize=8)
 

@@ -55,7 +55,11 @@ def tracking_grid(data, yds, held_tables=None):
         times = np.asarray(held_tables[name], dtype=float)
         k = np.clip(np.searchsorted(times, t), 0, len(times) - 1)
         near = np.minimum(np.abs(times[k] - t), np.abs(times[np.maximum(k - 1, 0)] - t))
-        rows &= (near <= 1e-9 * np.maximum(1.0, np.abs(t))) | (t >= times[-1])
+        on_sample = near <= 1e-9 * np.maximum(1.0, np.abs(t))
+        if np.count_nonzero(on_sample & (t < times[-1])) < 2:
+            return np.ones(len(t), dtype=bool), (f"every row (the samples of held table '{name}' do not "
+                                                 "fall on the recorded rows)")
+        rows &= on_sample | (t >= times[-1])
     if rows.all():
         return rows, "every row"
     return rows, f"the {rows.sum()} sample instants of held table(s) {', '.join(held)} (of {len(t)} rows)"

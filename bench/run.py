@@ -5,6 +5,8 @@
 2. Master overhead: wall time of the ej1_tracking closed loop (plant + controller + table, 1.5 s
    at 1 ms) divided by fmpy.simulate_fmu's wall time for the same plant FMU alone over the same
    horizon and step, driven by an input table (goal: at most 2.0). Best of 5 runs each.
+3. The same closed loop in a bare C loop over the same FMUs (``bare_loop.c``): the floor for the
+   master's per-step cost.
 """
 
 import tempfile
@@ -70,10 +72,37 @@ def master_overhead():
     print(f"  ratio master / fmpy: {t_master / t_fmpy:.2f} (goal <= 2.0)")
 
 
+def bare_loop_against_master(name="ej1_tracking"):
+    """The master's closed loop against the same FMUs in a bare C loop (the issue-14 floor)."""
+    from bare_loop import bare_loop
+
+    from cosim.master import simulate
+    from cosim.runner import _system, plan_scenario
+    from cosim.scenario import load_scenario
+
+    scenario = load_scenario(name)
+    table = plan_scenario(scenario)
+    sim = scenario["simulation"]
+    steps = int(round((sim["stop"] - sim.get("start", 0.0)) / sim["step"]))
+    with _system(scenario, table, "fmus") as system:
+        t_bare, finals = bare_loop(system, table, steps, sim["step"], repeat=10)
+    runs = []
+    for _ in range(5):
+        with _system(scenario, table, "fmus") as system:
+            runs.append(simulate(system, sim.get("start", 0.0), sim["stop"], sim["step"], progress=False))
+    t_master = min(r.wall_time_s for r in runs)
+    worst = max(abs(runs[0].data[k][-1] - v) for k, v in finals.items())
+    print(f"\nbare C loop (issue 14's floor), {name}, {steps} steps:")
+    print(f"  bare C loop, same FMUs and order: {t_bare * 1e3:.3f} ms ({t_bare / steps * 1e6:.2f} us/step, best of 10)")
+    print(f"  master (Python engine):           {t_master * 1e3:.3f} ms ({t_master / steps * 1e6:.2f} us/step, best of 5)")
+    print(f"  ratio master / bare C loop: {t_master / t_bare:.1f}; final outputs agree to {worst:.1e}")
+
+
 if __name__ == "__main__":
     import flexible_inversion
 
     main()
     master_overhead()
+    bare_loop_against_master()
     print()
     flexible_inversion.main()

@@ -63,14 +63,22 @@ def _print_metrics(name, metrics):
             print(f"  {key:22s} {value}")
 
 
+def _incomplete(name, metrics):
+    """The runs (scenario, then its variants) that did not complete, with their errors."""
+    runs = [(name, metrics)] + [(f"{name}:{v}", m) for v, m in metrics.get("variants", {}).items()]
+    return [(n, m.get("error", "did not complete")) for n, m in runs if not m.get("complete", False)]
+
+
 def _run(args):
-    from cosim.runner import run_scenario
+    """Exit status 1 when any run (or variant) did not complete; its rows are written all the same."""
+    from cosim.runner import RESULTS, run_scenario
 
     status = 0
     for name in _scenarios(args):
-        metrics = run_scenario(name)
+        metrics = run_scenario(name, results=getattr(args, "results", None) or RESULTS)
         _print_metrics(name, metrics)
-        if not metrics.get("complete", True):
+        for run, error in _incomplete(name, metrics):
+            print(f"cosim run: {run} did not complete: {error}", file=sys.stderr)
             status = 1
     return status
 
@@ -187,6 +195,8 @@ def _parser():
         cmd.add_argument("scenario", nargs="?" if name in ("run", "compare") else None)
         if name in ("run", "compare"):
             cmd.add_argument("--all", action="store_true", help="every scenario")
+        if name == "run":
+            cmd.add_argument("--results", help="results folder (default: results/ of the repository)")
         cmd.set_defaults(func=func)
     regress = sub.add_parser("regress", help="run and compare every scenario")
     regress.set_defaults(func=_regress, scenario=None)

@@ -19,6 +19,8 @@ __all__ = [
     "WiringError",
     "TableError",
     "FmuError",
+    "UnsupportedFmuError",
+    "SimulationTerminated",
     "ScenarioError",
     "PlannerError",
     "AnalysisError",
@@ -110,11 +112,34 @@ class FmuError(CosimError):
         The FMI status code (3 = fmi2Error, 4 = fmi2Fatal).
     """
 
+    STATUS_NAMES = {0: "fmi2OK", 1: "fmi2Warning", 2: "fmi2Discard", 3: "fmi2Error", 4: "fmi2Fatal",
+                    5: "fmi2Pending"}
+
     def __init__(self, component, time, status, call, detail=""):
         self.component, self.time, self.status, self.call = component, time, status, call
-        names = {1: "fmi2Warning", 2: "fmi2Discard", 3: "fmi2Error", 4: "fmi2Fatal"}
-        text = f"FMU '{component}' returned {names.get(status, status)} from {call} at t = {time:.6g}"
+        text = f"FMU '{component}' returned {self.STATUS_NAMES.get(status, status)} from {call} at t = {time:.6g}"
         super().__init__(text + (f": {detail}" if detail else ""))
+
+
+class UnsupportedFmuError(CosimError):
+    """An FMU the master cannot run as asked, refused before anything runs: not FMI 2.0, no
+    linux64 binary, the interface (ME / CS) not provided, a capability flag the run would violate."""
+
+
+class SimulationTerminated(CosimError):
+    """An FMU asked to end the simulation (terminateSimulation): the run ends at that time.
+
+    Attributes
+    ----------
+    component : str
+    time : float
+        When the FMU asked to terminate.
+    """
+
+    def __init__(self, component, time, where):
+        self.component, self.time = component, time
+        super().__init__(f"FMU '{component}' requested terminateSimulation ({where}) at t = {time:.9g}: "
+                         "the run ends there")
 
 
 class ScenarioError(CosimError):

@@ -12,10 +12,10 @@ from cosim.errors import PlannerError, ScenarioError
 from cosim.master import System, simulate
 from cosim.master.system import Component
 from cosim.master.table import TableSource
-from cosim.scenario import REPO, load_scenario
+from cosim.scenario import REPO, check_keys, load_scenario
 from cosim.traces.compare import compare_traces, plot_comparison
 from cosim.traces.dymola_mat import write_dymola_mat
-from cosim.traces.io import atomic_path, read_csv, to_structured, write_csv
+from cosim.traces.io import atomic_path, read_csv, to_structured, write_csv, write_strings
 from cosim.traces.metrics import compute_metrics
 
 __all__ = ["run_scenario", "plan_scenario", "compare_scenario", "bless_scenario", "fmu_path",
@@ -57,6 +57,18 @@ def _planner_function(kind, scenario):
                            f"{', '.join(BUILTIN_PLANNERS)}, or 'module:function')") from None
 
 
+def check_planner_keys(scenario):
+    """Refuse a [planner] key the planner does not declare (its ``options``; none declared: open)."""
+    planner = scenario.get("planner")
+    if not planner:
+        return
+    options = getattr(_planner_function(planner.get("kind"), scenario), "options", None)
+    if options is not None:
+        variant = scenario.name.partition(":")[2]
+        origin = f"{scenario.path}" + (f" (variant '{variant}')" if variant else "")
+        check_keys(planner, ("kind",) + tuple(options), "[planner]", origin)
+
+
 def plan_scenario(scenario, fmu_dir=FMUS):
     """The feedforward table of the scenario's planner (None when it has none).
 
@@ -66,6 +78,7 @@ def plan_scenario(scenario, fmu_dir=FMUS):
     planner = scenario.get("planner")
     if not planner:
         return None
+    check_planner_keys(scenario)
     return _planner_function(planner.get("kind"), scenario)(scenario, fmu_dir)
 
 
@@ -92,7 +105,15 @@ def _simulate(scenario, fmu_dir):
         run = simulate(system, sim.get("start", 0.0), sim["stop"], sim["step"],
                        sim.get("algorithm", "gauss-seidel"))
         held = {t.name: t.time for t in system.tables.values() if t.interpolation == "hold"}
-    metrics = compute_metrics(run.data, scenario["metrics"], run, held) if "metrics" in scenario.settings else {}
+    metrics = {}
+    if "metrics" in scenario.settings:
+        try:
+            metrics = compute_metrics(run.data, scenario["metrics"], run, held)
+        except ScenarioError:
+            if run.complete:
+                raise
+            metrics = {}  # the metrics need the whole run; an incomplete one still says why it stopped
+    metrics["complete"] = run.complete
     if run.error:
         metrics["error"] = run.error
     return table, run, metrics
@@ -104,6 +125,8 @@ def _write(folder, table, run, metrics):
         write_csv(folder / "feedforward.csv", table)
     write_csv(folder / "result.csv", run.data)
     write_dymola_mat(folder / "result.mat", run.data)
+    if run.strings:
+        write_strings(folder / "strings.csv", run.strings)
     with atomic_path(folder / "metrics.json") as tmp:
         tmp.write_text(json.dumps(metrics, indent=2) + "\n")
 
@@ -129,6 +152,8 @@ def run_scenario(name, results=RESULTS, fmu_dir=FMUS, overrides=None):
         scenario.settings.setdefault("variants", {})["_override"] = overrides
         scenario = scenario.variant("_override")
     folder = Path(results) / scenario.name.split(":")[0]
+    for checked in [scenario] + [scenario.variant(v) for v in scenario.get("variants", {})]:
+        check_planner_keys(checked)  # every variant's planner keys, before anything runs
     table, run, metrics = _simulate(scenario, fmu_dir)
     variants = {}
     for vname in scenario.get("variants", {}):

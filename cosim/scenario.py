@@ -6,20 +6,99 @@ record; ``[tables.<name>]`` csv or planner = true, interpolation; ``connections`
 'a.x -> b.y'); ``[planner]`` kind and options; ``[metrics]`` y, y_d, deformation, torque, T_end;
 ``[compare]`` signals and the tube tolerances atolx, atoly, rtolx, rtoly; ``[variants.<name>]``
 dotted keys overriding the above (e.g. ``"planner.feedforward" = false``) for comparison runs.
+
+Every table has a declared set of keys (:data:`SCHEMA`); an unknown key anywhere, variants
+included, is a :class:`~cosim.errors.ScenarioError` naming the key, its table and the close names.
+``parameters`` are the FMU's variables (checked against its model description when the system
+opens); ``[planner]`` keys are checked against the keys the planner declares (its ``options``
+attribute, see :func:`check_keys`). Paths (``fmu``, ``csv``) are relative to the scenario file's
+folder; a missing file is an error naming it.
 """
 
 import copy
+import difflib
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 from cosim.errors import ScenarioError
 
-__all__ = ["Scenario", "load_scenario", "scenario_names", "SCENARIO_DIR", "REPO"]
+__all__ = ["Scenario", "load_scenario", "scenario_names", "check_keys", "validate", "SCHEMA",
+           "SCENARIO_DIR", "REPO"]
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 REQUIRED = ("simulation", "components", "connections")
+
+#: allowed keys per table; "components.*" is every [components.<name>], and so on
+SCHEMA = {
+    "": ("description", "simulation", "components", "tables", "connections", "planner", "metrics",
+         "compare", "variants"),
+    "simulation": ("start", "stop", "step", "algorithm", "order"),
+    "components.*": ("model", "fmu", "kind", "every", "parameters", "record", "tolerance"),
+    "tables.*": ("csv", "planner", "interpolation"),
+    "metrics": ("y", "y_d", "deformation", "torque", "T_end"),
+    "compare": ("signals", "atolx", "atoly", "rtolx", "rtoly"),
+}
+_PATH_KEYS = (("components", "fmu"), ("tables", "csv"))
+
+
+def check_keys(table, allowed, where, origin):
+    """Refuse a key of ``table`` not in ``allowed``.
+
+    Parameters
+    ----------
+    table : dict
+    allowed : iterable of str
+    where : str
+        The table, as the user writes it: ``[simulation]``, ``[components.plant]``.
+    origin : str
+        The file (and variant) for the message.
+
+    Raises
+    ------
+    ScenarioError
+        ``<file>: unknown key 'stpo' in [simulation]; close names: stop, step``.
+    """
+    allowed = list(allowed)
+    for key in table:
+        if key not in allowed:
+            close = difflib.get_close_matches(key, allowed, n=3, cutoff=0.5)
+            hint = f"; close names: {', '.join(close)}" if close else f"; allowed: {', '.join(allowed)}"
+            raise ScenarioError(f"{origin}: unknown key '{key}' in {where}{hint}")
+
+
+def _table(settings, key, origin):
+    value = settings.get(key, {})
+    if not isinstance(value, dict):
+        raise ScenarioError(f"{origin}: '{key}' must be a table ([{key}]), not {type(value).__name__}")
+    return value
+
+
+def validate(settings, origin):
+    """Check every key of ``settings`` (except [planner] and parameters) against :data:`SCHEMA`."""
+    check_keys(settings, SCHEMA[""], "the top level", origin)
+    for section in ("simulation", "metrics", "compare"):
+        check_keys(_table(settings, section, origin), SCHEMA[section], f"[{section}]", origin)
+    for section in ("components", "tables"):
+        for name, table in _table(settings, section, origin).items():
+            if not isinstance(table, dict):
+                raise ScenarioError(f"{origin}: [{section}.{name}] must be a table")
+            check_keys(table, SCHEMA[f"{section}.*"], f"[{section}.{name}]", origin)
+
+
+def _resolve_paths(settings, folder, origin):
+    """``fmu`` and ``csv`` made absolute against the scenario's folder; a missing file is named."""
+    for section, key in _PATH_KEYS:
+        for name, table in settings.get(section, {}).items():
+            if key not in table:
+                continue
+            path = Path(table[key])
+            path = path if path.is_absolute() else (Path(folder) / path).resolve()
+            if not path.is_file():
+                raise ScenarioError(f"{origin}: [{section}.{name}] {key} = '{table[key]}': no such file "
+                                    f"{path} (paths are relative to the scenario's folder)")
+            table[key] = str(path)
 
 
 @dataclass
@@ -49,6 +128,9 @@ class Scenario:
             for key in parents:
                 node = node.setdefault(key, {})
             node[leaf] = value
+        origin = f"{self.path} (variant '{name}')"
+        validate(settings, origin)
+        _resolve_paths(settings, self.path.parent, origin)
         return Scenario(f"{self.name}:{name}", self.path, settings)
 
 
@@ -63,7 +145,8 @@ def load_scenario(name_or_path, directory=SCENARIO_DIR):
     Raises
     ------
     ScenarioError
-        Unknown name (listing the known ones), TOML syntax error (file and line), missing keys.
+        Unknown name (listing the known ones), TOML syntax error (file and line), missing keys,
+        an unknown key (in any table or variant), a missing fmu or csv file.
     """
     path = Path(name_or_path)
     if path.suffix != ".toml":
@@ -80,4 +163,9 @@ def load_scenario(name_or_path, directory=SCENARIO_DIR):
     for key in ("stop", "step"):
         if key not in settings["simulation"]:
             raise ScenarioError(f"{path}: [simulation] needs '{key}'")
-    return Scenario(path.stem, path, settings)
+    validate(settings, path)
+    _resolve_paths(settings, path.parent, path)
+    scenario = Scenario(path.stem, path, settings)
+    for name in settings.get("variants", {}):
+        scenario.variant(name)  # every variant checked now, before anything runs
+    return scenario

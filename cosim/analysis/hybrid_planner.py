@@ -131,3 +131,7 @@ def plan(scenario, fmu_dir):
     table["theta_d[1]"], table["theta_d[2]"] = jets[0, 0], inv["q2"]
     table["dtheta_d[1]"], table["dtheta_d[2]"] = jets[0, 1], inv["dq2"]
     return table
+
+
+plan.options = ("plant", "model", "hold_aware", "reference", "smoothness", "y1", "y2", "output", "t0", "t1",
+                "amplitude")  # the [planner] keys it reads

@@ -7,30 +7,36 @@ see what earlier ones produced in this step; Jacobi takes all inputs from the va
 step. Rows are recorded at t0 and after every base step.
 """
 
-import ctypes
 import sys
 import time as wall
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from cosim.errors import CosimError, FmuError
+from cosim.errors import CosimError, FmuError, SimulationTerminated, UnsupportedFmuError
+from cosim.master.ports import Port
 from cosim.traces.io import to_structured
 
-__all__ = ["simulate", "RunResult", "time_grid", "ALGORITHMS"]
+__all__ = ["simulate", "RunResult", "time_grid", "check_step_sizes", "ALGORITHMS"]
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
 
 
 @dataclass
 class RunResult:
-    """Recorded signals (structured array, ``time`` first), and how the run ended."""
+    """Recorded signals (structured array, ``time`` first), and how the run ended.
+
+    ``strings`` is the change log of String outputs: (time, signal, value) at the first row and
+    whenever the value changes. ``error`` says why a run is not ``complete`` (an FMU error, a
+    discarded step, or an FMU's terminateSimulation with its time).
+    """
 
     data: np.ndarray
     complete: bool
     error: str | None
     steps: int
     wall_time_s: float
+    strings: list = field(default_factory=list)
 
 
 def time_grid(t0, t_stop, h):
@@ -44,32 +50,6 @@ def time_grid(t0, t_stop, h):
     else:
         grid[-1] = t_stop
     return grid
-
-
-class _Port:
-    """Batched value references and buffers of one FMU: its inputs and the sources feeding them."""
-
-    def __init__(self, slave, connections, out_names):
-        self.slave, self.connections, self.out_names = slave, connections, out_names
-        in_names = [c.target_var for c in connections]
-        self.in_vrs, self.out_vrs = slave.vrs(in_names), slave.vrs(out_names)
-        self.in_c = (ctypes.c_double * max(len(in_names), 1))()
-        self.out_c = (ctypes.c_double * max(len(out_names), 1))()
-        self.inputs = np.ctypeslib.as_array(self.in_c)[: len(in_names)]
-        self.outputs = np.ctypeslib.as_array(self.out_c)[: len(out_names)]
-        self.sources = []  # (buffer, index) per input, filled by _wire
-
-    def gather(self):
-        return np.array([buf[i] for buf, i in self.sources])
-
-    def push(self, values):
-        if len(self.sources):
-            self.inputs[:] = values
-            self.slave.set_reals(self.in_vrs, self.in_c)
-
-    def pull(self):
-        if len(self.outputs):
-            self.slave.get_reals(self.out_vrs, self.out_c)
 
 
 def _read_lists(system):
@@ -86,7 +66,7 @@ def _read_lists(system):
 
 def _ports(system):
     reads = _read_lists(system)
-    ports = {name: _Port(system.slaves[name], [c for c in system.connections if c.target == name], reads[name])
+    ports = {name: Port(system.slaves[name], [c for c in system.connections if c.target == name], reads[name])
              for name in system.components}
     for port in ports.values():
         for c in port.connections:
@@ -94,11 +74,15 @@ def _ports(system):
                 table = system.tables[c.source]
                 port.sources.append((table.values, table.index(c.source_var)))
             else:
-                port.sources.append((ports[c.source].outputs, reads[c.source].index(c.source_var)))
+                port.sources.append((ports[c.source].outputs, ports[c.source].index(c.source_var)[1]))
+        for c in port.string_connections:
+            port.string_sources.append((ports[c.source], ports[c.source].index(c.source_var)[1]))
     return ports
 
 
 class _Recorder:
+    """Numeric rows (float64) at every communication point, and a change log of String values."""
+
     def __init__(self, system, ports, n_rows):
         self.names = ["time"]
         self.parts = []
@@ -108,6 +92,8 @@ class _Recorder:
         for name, table in system.tables.items():
             self.names += [f"{name}.{c}" for c in table.columns]
             self.parts.append(table.values)
+        self.string_ports = [(name, port) for name, port in ports.items() if port.string_names]
+        self.strings, self._last = [], {}
         self.rows = np.zeros((n_rows, len(self.names)))
         self.n = 0
 
@@ -115,6 +101,12 @@ class _Recorder:
         self.rows[self.n, 0] = t
         self.rows[self.n, 1:] = np.concatenate(self.parts) if self.parts else []
         self.n += 1
+        for name, port in self.string_ports:
+            for var, value in zip(port.string_names, port.strings):
+                signal = f"{name}.{var}"
+                if self._last.get(signal) != value:
+                    self._last[signal] = value
+                    self.strings.append((t, signal, value))
 
     def result(self):
         return to_structured(self.names, [self.rows[: self.n, i] for i in range(len(self.names))])
@@ -155,16 +147,56 @@ def _propagate(system, ports, t):
         ports[name].pull()
 
 
-def _step(system, ports, k, t, t_next, grid_end, algorithm):
-    """One base step from t; the tables already hold their values at t (set for the row at t)."""
+def _step(system, ports, k, t, t_next, grid_end, algorithm, fixed):
+    """One base step from t; the tables already hold their values at t (set for the row at t).
+    ``fixed``: per component, its constant step for an FMU that needs one (else None)."""
     due = [n for n in system.order if k % system.components[n].every == 0]
-    staged = {n: ports[n].gather() for n in due} if algorithm == "jacobi" else None
+    staged = {n: (ports[n].gather(), ports[n].gather_strings()) for n in due} if algorithm == "jacobi" else None
+    stop = None
     for name in due:
         port = ports[name]
-        port.push(staged[name] if staged is not None else port.gather())
-        h = min(t + system.components[name].every * (t_next - t), grid_end) - t
-        port.slave.step(t, h)
+        port.push(*(staged[name] if staged is not None else (port.gather(), None)))
+        h = fixed[name] or min(t + system.components[name].every * (t_next - t), grid_end) - t
+        try:
+            port.slave.step(t, h)
+        except FmuError as exc:
+            if not getattr(exc, "step_completed", False):
+                raise
+            stop = exc  # the FMU reached t + h and asks to terminate: finish the step, then stop
         port.pull()
+    return stop
+
+
+def check_step_sizes(system, grid, step):
+    """Refuse a plan that would give a Co-Simulation FMU without
+    canHandleVariableCommunicationStepSize unequal steps (a clipped last step, or a rate that does
+    not divide the run); returns its constant step per component (None for the others).
+
+    Raises
+    ------
+    UnsupportedFmuError
+    """
+    n = len(grid) - 1
+    clipped = abs((grid[-1] - grid[-2]) - step) > 1e-9 * step
+    fixed = {}
+    for name, comp in system.components.items():
+        slave = system.slaves[name]
+        fixed[name] = comp.every * step if getattr(slave, "fixed_step", False) else None
+        if fixed[name] is None:
+            continue
+        why = None
+        if clipped:
+            why = (f"a last step of {grid[-1] - grid[-2]:.9g} s instead of {step:.9g} s (the stop time "
+                   f"{grid[-1]:.9g} s is not on the grid)")
+        elif n % comp.every:
+            why = (f"every = {comp.every} over {n} base steps leaves a last step of {n % comp.every} "
+                   "base step(s)")
+        if why:
+            raise UnsupportedFmuError(
+                f"component '{name}' ({slave.path.name}) cannot handle a variable communication step "
+                f"size (canHandleVariableCommunicationStepSize = false), but this run would give it "
+                f"{why}; choose a stop time that is a whole number of its steps")
+    return fixed
 
 
 def simulate(system, start_time, stop_time, step, algorithm="gauss-seidel", progress=True):
@@ -183,11 +215,19 @@ def simulate(system, start_time, stop_time, step, algorithm="gauss-seidel", prog
     Returns
     -------
     RunResult
-        On an FMU error the rows recorded so far, ``complete=False`` and the error text.
+        On an FMU error, a discarded step or an FMU's terminateSimulation: the rows recorded so
+        far (up to the last communication point every component reached), ``complete=False`` and
+        the reason.
+
+    Raises
+    ------
+    UnsupportedFmuError
+        Before anything runs: a fixed-step Co-Simulation FMU would get unequal steps.
     """
     if algorithm not in ALGORITHMS:
         raise CosimError(f"unknown algorithm '{algorithm}'; choose one of {', '.join(ALGORITHMS)}")
     grid = time_grid(start_time, stop_time, step)
+    fixed = check_step_sizes(system, grid, step)
     begin = wall.perf_counter()
     ports = _ports(system)
     for name, comp in system.components.items():
@@ -199,14 +239,17 @@ def simulate(system, start_time, stop_time, step, algorithm="gauss-seidel", prog
         _propagate(system, ports, start_time)
         recorder.sample(start_time)
         for k in range(len(grid) - 1):
-            _step(system, ports, k, grid[k], grid[k + 1], stop_time, algorithm)
+            stop = _step(system, ports, k, grid[k], grid[k + 1], stop_time, algorithm, fixed)
             for table in system.tables.values():
                 table.update(grid[k + 1])
             recorder.sample(grid[k + 1])
             bar.update(grid[k + 1])
+            if stop is not None:
+                k += 1
+                raise stop
         k = len(grid) - 1
-    except FmuError as exc:
+    except (FmuError, SimulationTerminated) as exc:
         error = str(exc)
     finally:
         bar.close()
-    return RunResult(recorder.result(), error is None, error, k, wall.perf_counter() - begin)
+    return RunResult(recorder.result(), error is None, error, k, wall.perf_counter() - begin, recorder.strings)

@@ -1,8 +1,9 @@
-"""FMU slaves on fmpy's classes: archive checks, name lookup, fast batched get/set.
+"""FMU slaves on fmpy's classes: archive and capability checks, name lookup, typed batched get/set.
 
-:class:`CoSimSlave` wraps an FMI 2.0 Co-Simulation FMU. :class:`ModelExchangeSlave` wraps a
-Model Exchange FMU with its own integration (scipy DOP853 between communication points), so the
-master steps both the same way.
+:class:`CoSimSlave` wraps an FMI 2.0 Co-Simulation FMU;
+:class:`~cosim.master.me_slave.ModelExchangeSlave` wraps a Model Exchange FMU with the master's own
+integration and event handling, so the master steps both the same way. Every FMI 2.0 type is
+accessed with its own call: Real, Integer and Enumeration (fmi2GetInteger), Boolean, String.
 """
 
 import ctypes
@@ -10,58 +11,43 @@ import difflib
 import shutil
 import tempfile
 import zipfile
-from pathlib import Path, PurePosixPath
+from pathlib import Path
 
-import numpy as np
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Model, FMU2Slave
-from scipy.integrate import solve_ivp
+from fmpy.fmi2 import FMU2Slave, fmi2LastSuccessfulTime, fmi2Terminated, fmi2True
 
-from cosim.errors import ArchiveError, FmuError, WiringError
+from cosim.errors import FmuError, UnsupportedFmuError, WiringError
+from cosim.master.archive import check_archive, check_runnable
+from cosim.master.values import GROUPS, coerce_start_value
 
-__all__ = ["check_archive", "CoSimSlave", "ModelExchangeSlave", "open_slave"]
+__all__ = ["check_archive", "check_runnable", "Slave", "CoSimSlave", "open_slave", "GROUPS"]
 
-
-def check_archive(path):
-    """Refuse an FMU whose zip entries would land outside the extraction folder.
-
-    Raises
-    ------
-    ArchiveError
-        Naming the archive and the first offending entry; nothing is extracted.
-    """
-    try:
-        with zipfile.ZipFile(path) as zf:
-            names = zf.namelist()
-    except (zipfile.BadZipFile, FileNotFoundError) as exc:
-        raise ArchiveError(f"{path}: not a readable FMU archive ({exc})") from None
-    for name in names:
-        parts = PurePosixPath(name.replace("\\", "/")).parts
-        if name.startswith(("/", "\\")) or ".." in parts or (parts and ":" in parts[0]):
-            raise ArchiveError(f"{path}: entry '{name}' escapes the extraction folder; "
-                               "refused before extracting anything")
+_CTYPES = {"real": ctypes.c_double, "int": ctypes.c_int, "bool": ctypes.c_int}
 
 
-class _Slave:
-    """What both slave kinds share: extraction, variable lookup, batched real access."""
+class Slave:
+    """What both slave kinds share: checks, extraction, variable lookup, typed value access."""
+
+    kind = "cs"
 
     def __init__(self, name, path, fmu_class, tolerance=None):
-        check_archive(path)
+        mid = check_runnable(path, self.kind)
         self.name, self.path = name, Path(path)
         self.md = read_model_description(str(path))
         self.variables = {v.name: v for v in self.md.modelVariables}
         self._dir = tempfile.mkdtemp(prefix=f"cosim_{name}_")
         with zipfile.ZipFile(path) as zf:
             zf.extractall(self._dir)
-        mid = (self.md.coSimulation or self.md.modelExchange).modelIdentifier
-        if fmu_class is FMU2Model:
-            mid = self.md.modelExchange.modelIdentifier
         self.fmu = fmu_class(guid=self.md.guid, unzipDirectory=self._dir, modelIdentifier=mid,
                              instanceName=name)
         self.tolerance = tolerance
         self.time = 0.0
         self._instantiated = False
+        self._getters = {"real": self.fmu.fmi2GetReal, "int": self.fmu.fmi2GetInteger,
+                         "bool": self.fmu.fmi2GetBoolean}
+        self._setters = {"real": self.fmu.fmi2SetReal, "int": self.fmu.fmi2SetInteger,
+                         "bool": self.fmu.fmi2SetBoolean}
 
     def lookup(self, var_name):
         """The model variable ``var_name``; a WiringError lists close names when it is unknown."""
@@ -82,11 +68,33 @@ class _Slave:
         refs = [self.lookup(n).valueReference for n in names]
         return (ctypes.c_uint * len(refs))(*refs)
 
+    @staticmethod
+    def buffer(group, n):
+        """A ctypes buffer for ``n`` values of a numeric group ('real', 'int', 'bool')."""
+        return (_CTYPES[group] * max(n, 1))()
+
     def set_reals(self, vrs, values):
         self._call("fmi2SetReal", self.fmu.fmi2SetReal, self.fmu.component, vrs, len(vrs), values)
 
     def get_reals(self, vrs, values):
         self._call("fmi2GetReal", self.fmu.fmi2GetReal, self.fmu.component, vrs, len(vrs), values)
+
+    def set_values(self, group, vrs, values):
+        """Set a batch of one numeric group ('real', 'int' for Integer and Enumeration, 'bool')."""
+        self._call(f"fmi2Set{GROUPS[group]}", self._setters[group], self.fmu.component, vrs, len(vrs), values)
+
+    def get_values(self, group, vrs, values):
+        self._call(f"fmi2Get{GROUPS[group]}", self._getters[group], self.fmu.component, vrs, len(vrs), values)
+
+    def get_strings(self, vrs):
+        """The String values of ``vrs`` (a ctypes array) as Python str."""
+        out = (ctypes.c_char_p * max(len(vrs), 1))()
+        self._call("fmi2GetString", self.fmu.fmi2GetString, self.fmu.component, vrs, len(vrs), out)
+        return [(out[i] or b"").decode("utf-8") for i in range(len(vrs))]
+
+    def set_strings(self, vrs, values):
+        arr = (ctypes.c_char_p * max(len(vrs), 1))(*[str(v).encode("utf-8") for v in values])
+        self._call("fmi2SetString", self.fmu.fmi2SetString, self.fmu.component, vrs, len(vrs), arr)
 
     def _call(self, what, fun, *args):
         try:
@@ -96,8 +104,9 @@ class _Slave:
         if isinstance(status, int) and status > 1:
             raise FmuError(self.name, self.time, status, what)
 
-    def check_start_value(self, name):
-        """The variable ``name`` if a start value may be given for it, else a clear WiringError."""
+    def check_start_value(self, name, value=None):
+        """The variable ``name`` if a start value may be given for it, else a clear WiringError;
+        with ``value``, the value converted to the variable's type (a wrong type is refused)."""
         var = self.lookup(name)
         settable = var.causality in ("parameter", "input") or (
             var.variability != "constant" and var.initial in ("exact", "approx"))
@@ -105,18 +114,23 @@ class _Slave:
             hint = " (array sizes are structural: use a class built with that size)" if var.type == "Integer" else ""
             raise WiringError(f"component '{self.name}' ({self.path.name}): {name} is {var.causality}, "
                               f"variability {var.variability}, initial {var.initial}: it cannot be set{hint}")
-        return var
+        if value is None:
+            return var
+        return var, coerce_start_value(var, value, f"component '{self.name}' ({self.path.name})")
 
     def set_start_values(self, values):
         """Parameters and start values, by name, before initialization (all checked first)."""
-        checked = [(self.check_start_value(name), value) for name, value in values.items()]
+        checked = [self.check_start_value(name, value) for name, value in values.items()]
         for var, value in checked:
+            vr = [var.valueReference]
             if var.type == "Real":
-                self.fmu.setReal([var.valueReference], [float(value)])
-            elif var.type == "Integer":
-                self.fmu.setInteger([var.valueReference], [int(value)])
+                self.fmu.setReal(vr, [value])
+            elif var.type in ("Integer", "Enumeration"):
+                self.fmu.setInteger(vr, [value])
+            elif var.type == "Boolean":
+                self.fmu.setBoolean(vr, [value])
             else:
-                self.fmu.setBoolean([var.valueReference], [bool(value)])
+                self.fmu.setString(vr, [value])
 
     def close(self):
         if self._instantiated:
@@ -139,11 +153,15 @@ class _Slave:
             pass
 
 
-class CoSimSlave(_Slave):
-    """A Co-Simulation FMU."""
+class CoSimSlave(Slave):
+    """A Co-Simulation FMU. ``fixed_step`` is True when it cannot handle a variable
+    communication step size (the master then refuses a plan with unequal steps)."""
+
+    kind = "cs"
 
     def __init__(self, name, path, tolerance=None):
         super().__init__(name, path, FMU2Slave, tolerance)
+        self.fixed_step = not self.md.coSimulation.canHandleVariableCommunicationStepSize
 
     def initialize(self, start_values, t0):
         try:
@@ -158,60 +176,62 @@ class CoSimSlave(_Slave):
         self.time = t0
 
     def step(self, t, h):
+        """fmi2DoStep from t over h; fmi2Discard and fmi2Pending end the run with the reason.
+
+        On fmi2Discard the error says the FMU's fmi2Terminated status and last successful time;
+        ``step_completed`` is True on it when the FMU reached t + h and asks to terminate (its
+        outputs at t + h are valid, and the master records that row before stopping).
+        """
         self.time = t
-        self._call("fmi2DoStep", self.fmu.fmi2DoStep, self.fmu.component, t, h, 1)
-        self.time = t + h
-
-
-class ModelExchangeSlave(_Slave):
-    """A Model Exchange FMU integrated by the master (DOP853, rtol = tolerance or 1e-8)."""
-
-    def __init__(self, name, path, tolerance=None):
-        super().__init__(name, path, FMU2Model, tolerance)
-        self.nx = self.md.numberOfContinuousStates
-        self._x = np.zeros(self.nx)
-        self._dx = np.zeros(self.nx)
-
-    def initialize(self, start_values, t0):
         try:
-            self.fmu.instantiate()
-            self._instantiated = True
-            self.fmu.setupExperiment(startTime=t0)
-            self.set_start_values(start_values)
-            self.fmu.enterInitializationMode()
-            self.fmu.exitInitializationMode()
-            self.fmu.newDiscreteStates()
-            self.fmu.enterContinuousTimeMode()
-            self.fmu.getContinuousStates(self._x.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), self.nx)
+            self.fmu.fmi2DoStep(self.fmu.component, t, h, fmi2True)
         except FMICallException as exc:
-            raise FmuError(self.name, t0, exc.status, "initialization") from None
-        self.time = t0
-
-    def _rhs(self, t, x):
-        self.fmu.setTime(t)
-        xc = np.ascontiguousarray(x, dtype=float)
-        self.fmu.setContinuousStates(xc.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), self.nx)
-        self.fmu.getDerivatives(self._dx.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), self.nx)
-        return self._dx.copy()
-
-    def step(self, t, h):
-        self.time = t
-        if self.nx:
-            rtol = self.tolerance or 1e-8
-            try:
-                sol = solve_ivp(self._rhs, (t, t + h), self._x, method="DOP853", rtol=rtol, atol=rtol)
-            except FMICallException as exc:
-                raise FmuError(self.name, t, exc.status, "fmi2GetDerivatives") from None
-            if not sol.success or not np.all(np.isfinite(sol.y[:, -1])):
-                raise FmuError(self.name, t, 3, "integration", sol.message)
-            self._x = sol.y[:, -1].copy()
-            self._rhs(t + h, self._x)
-        self.fmu.setTime(t + h)
+            detail, completed = self._step_detail(exc.status, t + h)
+            error = FmuError(self.name, t, exc.status, "fmi2DoStep", detail)
+            error.step_completed = completed
+            if completed:
+                self.time = t + h
+            raise error from None
         self.time = t + h
+
+    def _step_detail(self, status, t_end):
+        if status == 5:
+            try:
+                self.fmu.fmi2CancelStep(self.fmu.component)
+            except FMICallException:
+                pass
+            return "asynchronous steps are not supported by this master; the step was cancelled", False
+        if status != 2:
+            return "", False
+        terminated = last = None
+        try:
+            terminated = bool(self.fmu.getBooleanStatus(fmi2Terminated))
+            text = f"fmi2Terminated = {terminated}"
+        except FMICallException as exc:
+            text = f"fmi2GetBooleanStatus(fmi2Terminated) failed ({FmuError.STATUS_NAMES.get(exc.status)})"
+        try:
+            last = self.fmu.getRealStatus(fmi2LastSuccessfulTime)
+            text += f", last successful time {last:.9g}"
+        except FMICallException:
+            pass
+        completed = bool(terminated) and last is not None and abs(last - t_end) <= 1e-12 * max(1.0, abs(t_end))
+        return f"the FMU discarded the step ({text}); the run stops here", completed
 
 
 def open_slave(name, path, kind="cs", tolerance=None):
-    """Open an FMU as a slave: ``kind`` 'cs' (Co-Simulation) or 'me' (Model Exchange)."""
+    """Open an FMU as a slave: ``kind`` 'cs' (Co-Simulation) or 'me' (Model Exchange).
+
+    Raises
+    ------
+    ArchiveError, UnsupportedFmuError
+        Before anything is extracted or loaded: an unsafe archive, not FMI 2.0, the interface not
+        provided, no linux64 binary.
+    """
     if kind == "me":
+        from cosim.master.me_slave import ModelExchangeSlave
+
         return ModelExchangeSlave(name, path, tolerance)
+    if kind != "cs":
+        raise UnsupportedFmuError(f"component '{name}' ({Path(path).name}): kind '{kind}' is not 'cs' "
+                                  "(Co-Simulation) or 'me' (Model Exchange)")
     return CoSimSlave(name, path, tolerance)

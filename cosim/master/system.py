@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 from cosim.errors import WiringError
 from cosim.master.fmu import open_slave
 from cosim.master.table import TableSource
+from cosim.master.values import check_table_column, group_of
 
 __all__ = ["Connection", "Component", "System", "parse_connection"]
 
@@ -80,8 +81,8 @@ class System:
         for conn in self.connections:
             self._check(conn)
         for comp in self.components.values():
-            for name in comp.start_values:
-                self.slaves[comp.name].check_start_value(name)
+            for name, value in comp.start_values.items():
+                self.slaves[comp.name].check_start_value(name, value)
         self.order = self._order or derive_order(self)
         unknown = set(self.order) ^ set(self.components)
         if unknown:
@@ -99,20 +100,35 @@ class System:
         return f"; components: {', '.join(known)}" + (f" (did you mean {close[0]}?)" if close else "")
 
     def _check(self, conn):
+        """Both ends exist, the target is an input or parameter, and the types agree."""
+        if conn.target not in self.slaves:
+            if conn.source not in self.tables and conn.source not in self.slaves:
+                raise WiringError(f"connection '{conn}': unknown source component '{conn.source}'"
+                                  + self._component_hint(conn.source))
+            raise WiringError(f"connection '{conn}': unknown target component '{conn.target}'"
+                              + self._component_hint(conn.target))
         if conn.source in self.tables:
-            self.tables[conn.source].index(conn.source_var)
+            table = self.tables[conn.source]
+            column = table.index(conn.source_var)
         elif conn.source in self.slaves:
-            self.slaves[conn.source].lookup(conn.source_var)
+            source = self.slaves[conn.source].lookup(conn.source_var)
         else:
             raise WiringError(f"connection '{conn}': unknown source component '{conn.source}'"
                               + self._component_hint(conn.source))
-        if conn.target not in self.slaves:
-            raise WiringError(f"connection '{conn}': unknown target component '{conn.target}'"
-                              + self._component_hint(conn.target))
         var = self.slaves[conn.target].lookup(conn.target_var)
         if var.causality not in ("input", "parameter"):
             raise WiringError(f"connection '{conn}': {conn.target}.{conn.target_var} is not an input "
                               f"(causality {var.causality})")
+        if conn.source in self.tables:
+            where = f"connection '{conn}' (table '{table.name}', {table.origin})"
+            if group_of(var) != "real" and table.interpolation != "hold":
+                raise WiringError(f"{where}: the target is {var.type}; a table feeds it only with "
+                                  f"interpolation = \"hold\" (this one is '{table.interpolation}')")
+            check_table_column(var, table.matrix[:, column], where)
+        elif source.type != var.type:
+            raise WiringError(f"connection '{conn}': {conn.source}.{conn.source_var} is {source.type}, "
+                              f"{conn.target}.{conn.target_var} is {var.type}; connect variables of one type "
+                              "(the master converts none)")
 
     def __enter__(self):
         return self.open()

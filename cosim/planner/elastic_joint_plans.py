@@ -102,6 +102,10 @@ def tracking(scenario, fmu_dir):
     return table(t, {k: ff[k] for k in ("tau_d", "theta_d", "dtheta_d", "q_d", "dq_d")})
 
 
+tracking.options = ("plant", "controller", "parameters", "q0", "q1", "theta1", "T", "smoothness", "mode",
+                    "hold_aware", "feedforward")  # the [planner] keys it reads
+
+
 def _link_motion(arm, motor, q0, dq0, t_end):
     """Integrate M q'' + c + g + K (q - theta_d(t)) = 0 forward (scipy DOP853, rtol 1e-11)."""
     n = arm.n
@@ -139,3 +143,7 @@ def motor_trajectory(scenario, fmu_dir):
     states = link.sol(t)
     return table(t, {"tau_d": tau, "theta_d": motor.derivative(t, 0), "dtheta_d": motor.derivative(t, 1),
                      "q_d": states[: arm.n], "dq_d": states[arm.n:]})
+
+
+motor_trajectory.options = ("plant", "controller", "parameters", "theta0", "theta1", "T", "smoothness", "q0",
+                            "dq0", "hold_aware")  # the [planner] keys it reads

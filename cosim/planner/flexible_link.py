@@ -294,3 +294,6 @@ def plan(scenario, fmu_dir):
             "dtheta_d[1]": ref["dtheta_joint"], "y_d[1]": ref["y_d"], "y_tip_d[1]": ref["y_tip"]}
     cols.update({f"delta_d[{i + 1}]": ref["delta"][i] for i in range(arm.n)})
     return structured(cols)
+
+
+plan.options = ("plant", "controller", "theta0", "theta1", "T", "degree", "t0")  # the [planner] keys it reads

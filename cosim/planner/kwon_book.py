@@ -239,3 +239,8 @@ def plan(scenario, fmu_dir):
     t = np.arange(int(round(scenario["simulation"]["stop"] / h)) + 1) * h
     cols = {"time": t, **_references(cfg, arm, profile, t - float(cfg["t0"]), h, h * every)}
     return structured(cols)
+
+
+plan.options = ("controller", "case", "distance", "t_f", "P", "t0", "inverse_model", "oversampling",
+                "truncation", "window", "tails", "tail_duration",
+                "lq_q", "lq_r")  # the [planner] keys it reads (lq_q, lq_r document the LQ gain, checked by the tests)

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["atomic_path", "write_csv", "read_csv", "to_structured"]
+__all__ = ["atomic_path", "write_csv", "read_csv", "to_structured", "write_strings", "read_strings"]
 
 
 @contextlib.contextmanager
@@ -71,3 +71,23 @@ def read_csv(path):
         from cosim.errors import TableError
         raise TableError(f"{path}: header has {len(names)} columns, rows have {matrix.shape[1]}")
     return to_structured(names, [matrix[:, i] for i in range(len(names))])
+
+
+def write_strings(path, log):
+    """Write the change log of String signals, rows ``time,signal,value`` (RFC 4180 quoting, UTF-8)."""
+    import csv
+
+    with atomic_path(path) as tmp:
+        with open(tmp, "w", newline="", encoding="utf-8") as f:
+            writer = csv.writer(f)
+            writer.writerow(["time", "signal", "value"])
+            writer.writerows([(repr(float(t)), signal, value) for t, signal, value in log])
+
+
+def read_strings(path):
+    """Read a file written by :func:`write_strings`: a list of (time, signal, value)."""
+    import csv
+
+    with open(path, newline="", encoding="utf-8") as f:
+        rows = list(csv.reader(f))[1:]
+    return [(float(t), signal, value) for t, signal, value in rows]

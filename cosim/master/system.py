@@ -75,7 +75,15 @@ class System:
         self._order = order
 
     def open(self):
-        """Open every FMU (archive checked first) and check every connection."""
+        """Open every FMU (archive checked first) and check every connection; on an error every
+        FMU opened so far is closed again."""
+        try:
+            return self._open()
+        except Exception:
+            self.close()
+            raise
+
+    def _open(self):
         for comp in self.components.values():
             self.slaves[comp.name] = open_slave(comp.name, comp.path, comp.kind, comp.tolerance)
         for conn in self.connections:
@@ -120,7 +128,7 @@ class System:
             raise WiringError(f"connection '{conn}': {conn.target}.{conn.target_var} is not an input "
                               f"(causality {var.causality})")
         if conn.source in self.tables:
-            where = f"connection '{conn}' (table '{table.name}', {table.origin})"
+            where = f"connection '{conn}' ({table.origin})"
             if group_of(var) != "real" and table.interpolation != "hold":
                 raise WiringError(f"{where}: the target is {var.type}; a table feeds it only with "
                                   f"interpolation = \"hold\" (this one is '{table.interpolation}')")

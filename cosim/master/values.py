@@ -103,4 +103,4 @@ def check_table_column(var, column, where):
         need = "integral values within int32"
     if bad.size:
         raise WiringError(f"{where}: the target is {var.type}, which needs {need}; row {bad[0] + 1} "
-                          f"holds {values[bad[0]]!r}")
+                          f"holds {float(values[bad[0]])!r}")

@@ -1,6 +1,7 @@
 """The master on FMUs of another exporter (the Modelica Association's Reference-FMUs in
 ../shared/reference-fmus, used in place), against fmpy's results and closed forms."""
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -239,3 +240,94 @@ def test_fixed_step_fmu_refuses_a_clipped_last_step_or_a_rate_that_does_not_divi
         assert simulate(system, 0.0, 1.0, 0.1, progress=False).complete
     assert set(steps) == {0.2}  # one constant step, not t_k+2 - t_k with its rounding
 
+
+
+def _patched_completed_step(slave, when, enter=False, terminate=False):
+    """fmi2CompletedIntegratorStep answering enterEventMode / terminateSimulation from t >= when."""
+    real = slave.fmu.completedIntegratorStep
+    calls = []
+
+    def completed(*args):
+        calls.append(slave.time)
+        answer = real(*args)
+        return (True, False) if enter and slave.time >= when and len(calls) % 50 == 0 else \
+            (answer[0], terminate and slave.time >= when)
+
+    slave.fmu.completedIntegratorStep = completed
+    return calls
+
+
+def test_me_step_events_enter_event_mode_and_leave_the_trace_unchanged(ball_me):
+    reference, _ = ball_me
+    with System([Component("ball", _fmu("BouncingBall"), kind="me", tolerance=1e-10)]) as system:
+        slave = system.slaves["ball"]
+        assert slave.needs_step_call
+        calls = _patched_completed_step(slave, 0.0, enter=True)
+        run = simulate(system, 0.0, 3.0, 0.01, progress=False)
+        kinds = [e.kind for e in slave.events]
+    off_grid = [t for t in calls if abs(t / 0.01 - round(t / 0.01)) > 1e-6]
+    assert run.complete and len(off_grid) > 100  # after every internal step, not once per output point
+    assert kinds.count("step") >= 10 and kinds.count("state") == 11
+    # each step event restarts CVode (BDF order 1, local error up to rtol = 1e-10): the trace moves
+    # by about (restarts) x 1e-10, here below 1e-7 m; the bounces stay on the closed form
+    np.testing.assert_allclose(run.data["ball.h"], reference.data["ball.h"], rtol=0, atol=1e-7)
+    times = [e.time for e in slave.events if e.kind == "state"]
+    assert np.max(np.abs(np.array(times) - _closed_form_bounces(11))) <= 1e-6
+
+
+def test_me_terminate_simulation_ends_the_run_at_that_time_and_says_so():
+    with System([Component("ball", _fmu("BouncingBall"), kind="me")]) as system:
+        _patched_completed_step(system.slaves["ball"], 0.5, terminate=True)
+        run = simulate(system, 0.0, 3.0, 0.01, progress=False)
+    assert not run.complete
+    match = re.search(r"FMU 'ball' requested terminateSimulation \(fmi2CompletedIntegratorStep\) at t = ([0-9.]+): "
+                      "the run ends there", run.error)
+    t_stop = float(match.group(1))
+    assert 0.5 <= t_stop <= 0.51
+    # the rows up to the last communication point completed before it (t_stop ends a step only
+    # at the step's end; the FMU's values past the request are not recorded)
+    assert t_stop - 0.01 - 1e-12 <= run.data["time"][-1] < t_stop
+
+
+def test_real_only_ports_keep_the_batched_fast_path():
+    from cosim.master.ports import Port
+
+    with System([Component("ball", _fmu("BouncingBall")), Component("ft", _fmu("Feedthrough"))]) as system:
+        ball = Port(system.slaves["ball"], [], ["h", "v"])
+        ft = Port(system.slaves["ft"], [], ["Float64_continuous_output", "Int32_output"])
+    assert ball._fast_out and ball.outputs.base is not None  # a view on the ctypes buffer fmi2GetReal fills
+    assert not ft._fast_out and ft.out_names == ["Float64_continuous_output", "Int32_output"]
+
+
+SCENARIO = """
+connections = ["drive.i -> ft.Int32_input", "drive.x -> ft.Float64_continuous_input"]
+
+[simulation]
+stop = 0.3
+step = 0.1
+
+[components.ft]
+fmu = "{fmu}"
+parameters = {{ String_input = "a, \\"quoted\\" text", Boolean_input = true }}
+
+[tables.drive]
+csv = "drive.csv"
+interpolation = "hold"
+"""
+
+
+def test_scenario_run_writes_numeric_types_in_result_and_strings_beside_it(tmp_path):
+    from cosim.runner import run_scenario
+    from cosim.traces.io import read_csv, read_strings
+
+    (tmp_path / "drive.csv").write_text("time,i,x\n0,3,0.25\n0.1,-4,0.5\n0.2,5,1e-3\n")
+    path = tmp_path / "ft.toml"
+    path.write_text(SCENARIO.format(fmu=_fmu("Feedthrough")))
+    metrics = run_scenario(str(path), results=tmp_path / "results")
+    assert metrics == {"complete": True}
+    folder = tmp_path / "results" / "ft"
+    result = read_csv(folder / "result.csv")
+    np.testing.assert_array_equal(result["ft.Int32_output"], [3, 3, -4, 5])
+    np.testing.assert_array_equal(result["ft.Float64_continuous_output"], [0.25, 0.25, 0.5, 1e-3])
+    np.testing.assert_array_equal(result["ft.Boolean_output"], [1, 1, 1, 1])
+    assert read_strings(folder / "strings.csv") == [(0.0, "ft.String_output", 'a, "quoted" text')]

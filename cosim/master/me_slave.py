@@ -132,22 +132,24 @@ class ModelExchangeSlave(Slave):
         self.set_values("real", vrs, values)
 
     def set_values(self, group, vrs, values):
-        """Continuous inputs directly (the integrator restarts); changed discrete ones in Event Mode."""
+        """Changed continuous inputs directly (the integrator restarts: the input jumps), changed
+        discrete ones in Event Mode; unchanged values are not set again."""
+        key = (group, tuple(vrs))
+        new = list(values[: len(vrs)])
+        if self._last.get(key) == new:
+            return
         is_real = group == "real"
-        changed = [i for i in range(len(vrs)) if (vrs[i], is_real) in self._discrete
-                   and self._last.get((group, vrs[i])) != values[i]]
-        if changed:
+        discrete = [(vrs[i], is_real) in self._discrete for i in range(len(vrs))]
+        old = self._last.get(key) or [None] * len(vrs)
+        if any(d and o != v for d, o, v in zip(discrete, old, new)):
             self._enter_event_mode()
-        if not changed and not self._in_event:
-            cont = [i for i in range(len(vrs)) if (vrs[i], is_real) not in self._discrete]
-            if len(cont) < len(vrs):
-                if not cont:
-                    return
-                vrs, values = _subset(vrs, values, cont)
-        super().set_values(group, vrs, values)
-        for i in range(len(vrs)):
-            if (vrs[i], is_real) in self._discrete:
-                self._last[(group, vrs[i])] = values[i]
+        if not self._in_event and any(discrete):
+            cont = [i for i, d in enumerate(discrete) if not d]
+            if cont:
+                super().set_values(group, *_subset(vrs, values, cont))
+        else:
+            super().set_values(group, vrs, values)
+        self._last[key] = new
         self._restart = True
 
     def set_strings(self, vrs, values):
@@ -193,19 +195,14 @@ class ModelExchangeSlave(Slave):
         if self._restart and self._solver is not None:
             self._solver.reset(t)
         self._restart = False
-        time = t
+        time, segments = t, 0
         while not _close(time, t_end) and time < t_end:
+            segments += 1
+            if segments > _MAX_ITERATIONS:
+                raise FmuError(self.name, time, 3, "event handling",
+                               f"more than {_MAX_ITERATIONS} events within one communication step")
             t_next, time_event = self._segment(time, t_end)
-            reason = "stop"
-            if self._solver is not None and t_next > time:
-                try:
-                    time, reason = self._solver.advance(time, t_next, self._after_step)
-                except RuntimeError as exc:
-                    raise FmuError(self.name, time, 3, "integration", str(exc)) from None
-            else:
-                time = t_next
-                self._fmi("fmi2SetTime", self.fmu.setTime, time)
-                reason = "step" if self._after_step(time) else "stop"
+            time, reason = self._advance(time, t_next)
             self.time = time
             if reason != "stop" or (time_event and _close(time, t_next)):
                 self._enter_event_mode()
@@ -213,8 +210,22 @@ class ModelExchangeSlave(Slave):
                 if self._solver is not None:
                     self._solver.reset(time)
                 self._restart = False
+        if self._solver is not None and not np.all(np.isfinite(self._solver.states())):
+            raise FmuError(self.name, t_end, 3, "integration", "the states are not finite (NaN or Inf)")
         self._fmi("fmi2SetTime", self.fmu.setTime, t_end)
         self.time = t_end
+
+    def _advance(self, time, t_next):
+        """Integrate to t_next or the first state or step event before it: (time, reason)."""
+        if self._solver is None or t_next <= time:
+            self._fmi("fmi2SetTime", self.fmu.setTime, t_next)
+            return t_next, "step" if self._after_step(t_next) else "stop"
+        try:
+            return self._solver.advance(time, t_next, self._after_step)
+        except RuntimeError as exc:
+            raise FmuError(self.name, time, 3, "integration", str(exc)) from None
+        except FMICallException as exc:
+            raise FmuError(self.name, time, exc.status, f"{exc.function} (during integration)") from None
 
 
 def _subset(vrs, values, idx):

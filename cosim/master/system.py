@@ -133,16 +133,23 @@ class System:
                 raise WiringError(f"{where}: the target is {var.type}; a table feeds it only with "
                                   f"interpolation = \"hold\" (this one is '{table.interpolation}')")
             check_table_column(var, table.matrix[:, column], where)
-        elif source.type != var.type:
-            raise WiringError(f"connection '{conn}': {conn.source}.{conn.source_var} is {source.type}, "
-                              f"{conn.target}.{conn.target_var} is {var.type}; connect variables of one type "
-                              "(the master converts none)")
+        elif _type_name(source) != _type_name(var):
+            raise WiringError(f"connection '{conn}': {conn.source}.{conn.source_var} is {_type_name(source)}, "
+                              f"{conn.target}.{conn.target_var} is {_type_name(var)}; connect variables of one "
+                              "type (the master converts none)")
 
     def __enter__(self):
         return self.open()
 
     def __exit__(self, *exc):
         self.close()
+
+
+def _type_name(var):
+    """The FMI type, with the declared type of an Enumeration (two enumerations must agree)."""
+    if var.type == "Enumeration" and getattr(var, "declaredType", None) is not None:
+        return f"Enumeration {var.declaredType.name}"
+    return var.type
 
 
 def _feedthrough(slave):

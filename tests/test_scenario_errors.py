@@ -170,3 +170,19 @@ def test_fmu_the_master_cannot_run_is_refused_before_anything_runs(blow_fmu, tmp
     with pytest.raises(UnsupportedFmuError) as info:
         System([Component("c", str(fmu), kind="me" if case == "no_me" else "cs")]).open()
     assert str(info.value) == message
+
+
+def test_fmu_without_variable_steps_is_refused_a_clipped_last_step(blow_fmu, tmp_path):
+    from cosim.master import simulate
+
+    fixed = _rewrite(blow_fmu, tmp_path / "fixed.fmu", lambda t: t.replace(
+        'canHandleVariableCommunicationStepSize="true"', 'canHandleVariableCommunicationStepSize="false"'))
+    with System([Component("c", str(fixed))]) as system:
+        assert system.slaves["c"].fixed_step
+        with pytest.raises(UnsupportedFmuError, match=re.escape(
+                "component 'c' (fixed.fmu) cannot handle a variable communication step size "
+                "(canHandleVariableCommunicationStepSize = false), but this run would give it a last step "
+                "of 0.02 s instead of 0.03 s (the stop time 0.5 s is not on the grid)")):
+            simulate(system, 0.0, 0.5, 0.03, progress=False)
+        run = simulate(system, 0.0, 0.48, 0.03, progress=False)  # 16 equal steps
+    assert run.complete and len(run.data) == 17

@@ -28,6 +28,7 @@ from fmpy.fmi2 import FMU2Model
 from cosim.errors import FmuError, SimulationTerminated
 from cosim.master.fmu import Slave
 from cosim.master.me_integrator import EventIntegrator
+from cosim.master.values import group_of
 
 __all__ = ["ModelExchangeSlave", "Event"]
 
@@ -71,8 +72,10 @@ class ModelExchangeSlave(Slave):
         self._next_event = None
         self._in_event = False
         self._restart = False
-        self._discrete = {(v.valueReference, v.type == "Real") for v in self.md.modelVariables
-                          if v.causality == "input" and not (v.type == "Real" and v.variability == "continuous")}
+        # (group, value reference) of what may change only in Event Mode: discrete inputs and any
+        # parameter a connection drives (value references are unique per type only)
+        self._discrete = {(group_of(v), v.valueReference) for v in self.md.modelVariables
+                          if v.causality in ("input", "parameter") and v.variability != "continuous"}
         self._last = {}
 
     def _fmi(self, what, fun, *args):
@@ -138,8 +141,7 @@ class ModelExchangeSlave(Slave):
         new = list(values[: len(vrs)])
         if self._last.get(key) == new:
             return
-        is_real = group == "real"
-        discrete = [(vrs[i], is_real) in self._discrete for i in range(len(vrs))]
+        discrete = [(group, vrs[i]) in self._discrete for i in range(len(vrs))]
         old = self._last.get(key) or [None] * len(vrs)
         if any(d and o != v for d, o, v in zip(discrete, old, new)):
             self._enter_event_mode()

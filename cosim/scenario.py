@@ -85,6 +85,9 @@ def validate(settings, origin):
             if not isinstance(table, dict):
                 raise ScenarioError(f"{origin}: [{section}.{name}] must be a table")
             check_keys(table, SCHEMA[f"{section}.*"], f"[{section}.{name}]", origin)
+            if section == "components" and table.get("kind", "cs") not in ("cs", "me"):
+                raise ScenarioError(f"{origin}: [components.{name}] kind = {table['kind']!r}: use 'cs' "
+                                    "(Co-Simulation) or 'me' (Model Exchange)")
 
 
 def _resolve_paths(settings, folder, origin):

@@ -76,10 +76,8 @@ def test_bouncing_ball_me_bounces_follow_the_closed_form(ball_me):
     bounces = _closed_form_bounces(11)
     times = np.array([e.time for e in state])
     assert np.max(np.abs(times - bounces)) <= 1e-6
-    t = run.data["time"]
-    before_rest = t < bounces[-1]
-    np.testing.assert_allclose(run.data["ball.h"][before_rest], _closed_form_height(t[before_rest], bounces),
-                               rtol=0, atol=1e-4)
+    t = run.data["time"]  # at rest (h = 0) after the 11th impact
+    np.testing.assert_allclose(run.data["ball.h"], _closed_form_height(t, bounces), rtol=0, atol=1e-4)
     # throughout: at every output point and at each located crossing (just past it), where h is lowest
     assert run.data["ball.h"].min() >= -1e-9
     assert min(e.before[0] for e in state) >= -1e-9

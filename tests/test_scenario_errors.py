@@ -186,3 +186,11 @@ def test_fmu_without_variable_steps_is_refused_a_clipped_last_step(blow_fmu, tmp
             simulate(system, 0.0, 0.5, 0.03, progress=False)
         run = simulate(system, 0.0, 0.48, 0.03, progress=False)  # 16 equal steps
     assert run.complete and len(run.data) == 17
+
+
+def test_unknown_component_kind_is_named(scenario_dir):
+    path = _write(scenario_dir)
+    path.write_text(path.read_text().replace("every = 1", 'kind = "modelexchange"'))
+    with pytest.raises(ScenarioError, match=re.escape(f"{path}: [components.blow] kind = 'modelexchange': "
+                                                      "use 'cs' (Co-Simulation) or 'me' (Model Exchange)")):
+        load_scenario(path)

@@ -101,7 +101,7 @@ class _Recorder:
         self.rows[self.n, 0] = t
         self.rows[self.n, 1:] = np.concatenate(self.parts) if self.parts else []
         self.n += 1
-        for name, port in self.string_ports:
+        for name, port in self.string_ports:  # empty unless an FMU publishes String values
             for var, value in zip(port.string_names, port.strings):
                 signal = f"{name}.{var}"
                 if self._last.get(signal) != value:

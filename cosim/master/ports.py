@@ -73,6 +73,9 @@ class Port:
         self.inputs, self._fast_in = _array(self.in_groups, len(in_names))
         self.outputs, self._fast_out = _array(self.out_groups, len(self.out_names))
         self.strings = [""] * len(self.string_names)
+        # the Real-only fast path: one fmi2SetReal / fmi2GetReal straight into the buffers
+        self._in_vrs, self._in_buf = (self.in_groups[0].vrs, self.in_groups[0].buf) if self._fast_in else (None, None)
+        self._out_vrs, self._out_buf = (self.out_groups[0].vrs, self.out_groups[0].buf) if self._fast_out else (None, None)
         self.sources = []  # (float array, index) per numeric input
         self.string_sources = []  # (Port, index) per String input
 
@@ -91,23 +94,21 @@ class Port:
 
     def push(self, values, strings=None):
         """Set the inputs to ``values`` (numeric, in :attr:`connections` order) and ``strings``."""
-        if len(self.sources):
+        if self._fast_in:
             self.inputs[:] = values
-            if self._fast_in:
-                self.slave.set_reals(self.in_groups[0].vrs, self.in_groups[0].buf)
-            else:
-                for g in self.in_groups:
-                    g.view[:] = np.rint(values[g.slice]) if g.group != "real" else values[g.slice]
-                    self.slave.set_values(g.group, g.vrs, g.buf)
+            self.slave.set_reals(self._in_vrs, self._in_buf)
+        elif self.sources:
+            self.inputs[:] = values
+            for g in self.in_groups:
+                g.view[:] = np.rint(values[g.slice]) if g.group != "real" else values[g.slice]
+                self.slave.set_values(g.group, g.vrs, g.buf)
         if self.string_sources:
             self.slave.set_strings(self.string_in_vrs, self.gather_strings() if strings is None else strings)
 
     def pull(self):
         """Read every published output from the FMU."""
-        if not self.out_groups:
-            pass
-        elif self._fast_out:
-            self.slave.get_reals(self.out_groups[0].vrs, self.out_groups[0].buf)
+        if self._fast_out:
+            self.slave.get_reals(self._out_vrs, self._out_buf)
         else:
             for g in self.out_groups:
                 self.slave.get_values(g.group, g.vrs, g.buf)

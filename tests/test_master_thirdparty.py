@@ -329,3 +329,19 @@ def test_scenario_run_writes_numeric_types_in_result_and_strings_beside_it(tmp_p
     np.testing.assert_array_equal(result["ft.Float64_continuous_output"], [0.25, 0.25, 0.5, 1e-3])
     np.testing.assert_array_equal(result["ft.Boolean_output"], [1, 1, 1, 1])
     assert read_strings(folder / "strings.csv") == [(0.0, "ft.String_output", 'a, "quoted" text')]
+
+
+def test_scenario_connection_between_types_is_refused_before_running(tmp_path):
+    from cosim.runner import run_scenario
+
+    (tmp_path / "drive.csv").write_text("time,i,x\n0,3,0.25\n")
+    text = SCENARIO.format(fmu=_fmu("Feedthrough")).replace(
+        '"drive.x -> ft.Float64_continuous_input"', '"drive.x -> ft.Float64_continuous_input", '
+        '"ft.Boolean_output -> ft2.Int32_input"')
+    text += f'\n[components.ft2]\nfmu = "{_fmu("Feedthrough")}"\n'
+    path = tmp_path / "mixed.toml"
+    path.write_text(text)
+    with pytest.raises(WiringError, match=re.escape("connection 'ft.Boolean_output -> ft2.Int32_input': "
+                                                    "ft.Boolean_output is Boolean, ft2.Int32_input is Integer")):
+        run_scenario(str(path), results=tmp_path / "results")
+    assert not (tmp_path / "results").exists()

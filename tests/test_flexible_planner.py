@@ -272,7 +272,10 @@ def test_scenario_gains_and_damping_come_from_the_model(kb2):
     s = _toml("kb_nominal_lq")
     gains = np.array([s["components"]["controller"]["parameters"][f"Kx[{i}]"] for i in range(1, 7)])
     h, Q, R = 1 / 150, np.diag(s["planner"]["lq_q"]), s["planner"]["lq_r"]
-    np.testing.assert_allclose(gains, discrete_lq_gain(kb2, h, s["planner"]["lq_q"], R), rtol=1e-12)
+    # The gains in the TOML were computed from the model data; that data is stored with 12
+    # significant digits (<= 5e-12 relative, issue 11), which the Riccati solution amplifies about
+    # 3.5x (1.7e-11 measured). 1e-9 covers it; other weights or another model move it by far more.
+    np.testing.assert_allclose(gains, discrete_lq_gain(kb2, h, s["planner"]["lq_q"], R), rtol=1e-9)
     n = 3
     Minv = np.linalg.inv(kb2["M"])
     A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ kb2["K"], np.zeros((n, n))]])
@@ -288,7 +291,8 @@ def test_scenario_gains_and_damping_come_from_the_model(kb2):
     for name in FIG10_CASES.values():
         plant = _toml(name)["components"]["plant"]["parameters"]
         for i in range(2, 6):
-            assert plant[f"D[{i},{i}]"] == pytest.approx(2 * 0.01 * np.sqrt(k4[i - 1, i - 1]), rel=1e-12)
+            # K stored with 12 significant digits: sqrt(K) to 2.5e-12 relative
+            assert plant[f"D[{i},{i}]"] == pytest.approx(2 * 0.01 * np.sqrt(k4[i - 1, i - 1]), rel=1e-10)
 
 
 @pytest.fixture(scope="module")

@@ -14,7 +14,7 @@ import numpy as np
 
 from cosim.planner.kwon_book import AccelerationProfile, arm_matrices
 from cosim.planner.stable_inversion import InverseSystem, invert_frequency_domain, invert_time_domain
-from cosim.runner import fmu_path
+from cosim.fmus import fmu_path
 
 __all__ = ["main"]
 

@@ -7,8 +7,8 @@ and ``tests/reference/<name>.csv`` (compared signals only, written by :func:`ble
 import json
 from pathlib import Path
 
-from cosim.compiler import build
 from cosim.errors import PlannerError, ScenarioError
+from cosim.fmus import FMUS, fmu_path
 from cosim.master import System, simulate
 from cosim.master.system import Component
 from cosim.master.table import TableSource
@@ -28,20 +28,6 @@ BUILTIN_PLANNERS = {"elastic_joint": "cosim.planner.elastic_joint_plans:tracking
                     "hybrid_planar": "cosim.analysis.hybrid_planner:plan"}
 RESULTS = REPO / "results"
 REFERENCES = REPO / "tests" / "reference"
-FMUS = REPO / "fmus"
-
-
-def fmu_path(settings, fmu_dir=FMUS):
-    """The FMU of a component: ``fmu`` (a path) or ``model`` (built into fmus/ when missing)."""
-    if "fmu" in settings:
-        path = Path(settings["fmu"])
-        return path if path.is_absolute() else REPO / path
-    if "model" not in settings:
-        raise ScenarioError("a component needs 'model' (a Modelica class) or 'fmu' (a path)")
-    path = Path(fmu_dir) / (settings["model"].replace(".", "_") + ".fmu")
-    if not path.is_file():
-        build([settings["model"]], out_dir=fmu_dir)
-    return path
 
 
 def _planner_function(kind, scenario):

@@ -28,6 +28,7 @@ import numpy as np
 from fmpy import read_model_description
 
 from cosim.errors import PlannerError
+from cosim.fmus import fmu_path
 from cosim.planner.profiles import RestToRest
 
 __all__ = ["PARAMETERS", "plant_parameters", "reference_jets", "inverse_dynamics", "plan", "COLUMNS"]
@@ -107,8 +108,6 @@ def plan(scenario, fmu_dir):
     ``model = "nominal"`` inverts the plant's Modelica values without the scenario's parameter
     overrides of the plant (a feedforward from the nominal model on a mismatched arm).
     """
-    from cosim.runner import fmu_path
-
     planner = scenario["planner"]
     plant = scenario["components"][planner.get("plant", "plant")]
     nominal = planner.get("model", "plant") == "nominal"

@@ -13,6 +13,7 @@ from fmpy import read_model_description
 from scipy.integrate import solve_ivp
 
 from cosim.errors import PlannerError
+from cosim.fmus import fmu_path
 from cosim.planner.elastic_joint import Inversion, load_arm
 from cosim.planner.profiles import MultiJoint, RestToRest
 
@@ -23,8 +24,6 @@ EQUILIBRIUM_TOL = 1e-9
 
 
 def _arm(scenario, fmu_dir):
-    from cosim.runner import fmu_path
-
     planner = scenario["planner"]
     plant = scenario["components"][planner["plant"]]
     class_name = read_model_description(str(fmu_path(plant, fmu_dir))).modelName

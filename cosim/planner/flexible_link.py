@@ -19,6 +19,7 @@ from numpy.polynomial import Polynomial
 from scipy.integrate import solve_ivp
 
 from cosim.errors import PlannerError
+from cosim.fmus import fmu_path
 
 __all__ = ["fmu_parameters", "parameter_array", "ModalArm", "modal_arm_from_fmu", "flat_output_coefficients",
            "state_transform", "FlatOutputPlan", "plan_state_to_state", "joint_trajectory",
@@ -279,8 +280,6 @@ def plan(scenario, fmu_dir):
     clamped angle and velocity, by inverting (19)), y_d[1] (flat output), y_tip_d[1] (tip angle
     (8) of the plan), delta_d[i].
     """
-    from cosim.runner import fmu_path
-
     cfg = scenario["planner"]
     plant = scenario["components"][cfg["plant"]]
     arm = modal_arm_from_fmu(fmu_path(plant, fmu_dir), plant.get("parameters"))

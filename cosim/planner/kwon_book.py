@@ -12,6 +12,7 @@ from numpy.polynomial import Polynomial
 from scipy.linalg import expm, solve_discrete_are
 
 from cosim.errors import PlannerError
+from cosim.fmus import fmu_path
 from cosim.planner.flexible_link import fmu_parameters, parameter_array, structured
 from cosim.planner.rest_tails import default_duration, state_space, with_rest_tails
 from cosim.planner.stable_inversion import InversionResult, InverseSystem, invert_time_domain, truncation_window
@@ -224,8 +225,6 @@ def plan(scenario, fmu_dir):
     window edges | "rest": exact transfers to rest there, :mod:`cosim.planner.rest_tails`),
     tail_duration (s; default one period of the slowest flexible mode of the inverse model).
     """
-    from cosim.runner import fmu_path
-
     cfg = scenario["planner"]
     model = cfg.get("inverse_model", "FlexArms.Examples.KwonBookArm2")
     arm = arm_matrices(fmu_path({"model": model}, fmu_dir))

@@ -11,7 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim.runner import RESULTS, fmu_path, run_scenario
+from cosim.fmus import fmu_path
+from cosim.runner import RESULTS, run_scenario
 from cosim.traces.io import read_csv
 
 __all__ = ["FIG10_CASES", "COLUMNS", "fig10_rows", "format_table", "write_table", "plot_all", "table", "main"]

@@ -1,8 +1,8 @@
 """Command line.
 
 ``cosim build [MODEL ...] [--compiler auto|casadi|omc]``, ``cosim plan|run|compare|bless SCENARIO``,
-``cosim run --all``, ``cosim regress``, ``cosim ssp export|import``, ``cosim list``,
-``cosim info MODEL|FMU``.
+``cosim run --all``, ``cosim run FILE.ssp``, ``cosim regress``, ``cosim ssp export|import``,
+``cosim table-fmu TABLE.csv OUT.fmu``, ``cosim list``, ``cosim info MODEL|FMU``.
 """
 
 import argparse
@@ -69,10 +69,22 @@ def _incomplete(name, metrics):
     return [(n, m.get("error", "did not complete")) for n, m in runs if not m.get("complete", False)]
 
 
+def _is_ssp(name):
+    from pathlib import Path
+
+    return bool(name) and (name.endswith((".ssp", ".ssd")) or (Path(name) / "SystemStructure.ssd").is_file())
+
+
 def _run(args):
     """Exit status 1 when any run (or variant) did not complete; its rows are written all the same."""
     from cosim.runner import RESULTS, run_scenario
 
+    if _is_ssp(args.scenario):
+        from cosim.exchange.ssp_run import run_ssp
+
+        metrics = run_ssp(args.scenario, step=args.step)
+        _print_metrics(args.scenario, metrics)
+        return 0 if metrics["complete"] else 1
     status = 0
     for name in _scenarios(args):
         metrics = run_scenario(name, results=getattr(args, "results", None) or RESULTS)
@@ -109,16 +121,33 @@ def _bless(args):
 
 
 def _ssp(args):
-    from cosim.master.ssp import export_ssp, import_ssp
+    import warnings
+
+    from cosim.exchange.ssp import read_ssp
+    from cosim.exchange.ssp_export import export_ssp
 
     if args.action == "export":
-        print(f"wrote {export_ssp(args.scenario, args.file)}")
+        if not args.scenario:
+            raise CosimError("cosim ssp export FILE.ssp SCENARIO: which scenario?")
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            path = export_ssp(args.scenario, args.file)
+        for w in caught:
+            print(f"cosim ssp export: warning: {w.message}", file=sys.stderr)
+        print(f"wrote {path}")
     else:
-        system = import_ssp(args.file)
-        for comp in system["components"]:
-            print(f"component {comp['name']}: {comp['source']}")
-        for conn in system["connections"]:
+        system = read_ssp(args.file)
+        for comp in system.components:
+            print(f"component {comp.name}: {comp.source}")
+        for conn in system.connections:
             print(f"connection {conn}")
+    return 0
+
+
+def _table_fmu(args):
+    from cosim.exchange.table_fmu import build_table_fmu
+
+    print(f"wrote {build_table_fmu(args.table, args.out, args.interpolation)}")
     return 0
 
 
@@ -188,7 +217,7 @@ def _parser():
     build.add_argument("--out", default="fmus", help="output folder (default: fmus)")
     build.set_defaults(func=_build)
     for name, func, doc in (("plan", _plan, "write results/SCENARIO/feedforward.csv"),
-                            ("run", _run, "plan, co-simulate, write results and metrics"),
+                            ("run", _run, "plan, co-simulate, write results and metrics (or run an SSP file)"),
                             ("compare", _compare, "compare with tests/reference (exit 1 on a difference)"),
                             ("bless", _bless, "store the latest result as the reference, on purpose")):
         cmd = sub.add_parser(name, help=doc)
@@ -197,14 +226,21 @@ def _parser():
             cmd.add_argument("--all", action="store_true", help="every scenario")
         if name == "run":
             cmd.add_argument("--results", help="results folder (default: results/ of the repository)")
+            cmd.add_argument("--step", type=float, help="base step of an SSP run (default: from the SSD)")
         cmd.set_defaults(func=func)
     regress = sub.add_parser("regress", help="run and compare every scenario")
     regress.set_defaults(func=_regress, scenario=None)
-    ssp = sub.add_parser("ssp", help="export a scenario's system as SSP 1.0, or list an .ssp")
+    ssp = sub.add_parser("ssp", help="export a scenario as SSP 1.0 (table FMUs included), or list an .ssp")
     ssp.add_argument("action", choices=("export", "import"))
     ssp.add_argument("file", help=".ssp archive")
     ssp.add_argument("scenario", nargs="?", help="scenario to export")
     ssp.set_defaults(func=_ssp)
+    tab = sub.add_parser("table-fmu", help="write a table (CSV, time first) as an FMI 2.0 Co-Simulation FMU")
+    tab.add_argument("table", help="CSV file with a header, time first")
+    tab.add_argument("out", help="the .fmu to write")
+    tab.add_argument("--interpolation", default="linear", choices=("hold", "linear"),
+                     help="as the master's tables (default linear); the last row is held after the end")
+    tab.set_defaults(func=_table_fmu)
     table1 = sub.add_parser("table1", help="Table 1 of De Luca (elastic joints) recomputed from the models")
     table1.set_defaults(func=_table1)
     report = sub.add_parser("report", help="print the comparison tables of the last runs")

@@ -24,6 +24,7 @@ __all__ = [
     "ScenarioError",
     "PlannerError",
     "AnalysisError",
+    "ExchangeError",
 ]
 
 
@@ -152,3 +153,7 @@ class PlannerError(CosimError):
 
 class AnalysisError(StructureError):
     """A model does not fit the structural analysis (not elastic-joint form, not square, ...)."""
+
+
+class ExchangeError(CosimError):
+    """An SSP file or a table FMU cannot be written or read (file, element or attribute named)."""

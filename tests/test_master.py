@@ -1,4 +1,4 @@
-"""Master features (multi-rate, time grid, recorder files, SSP) and its error handling."""
+"""Master features (multi-rate, time grid, recorder files) and its error handling (SSP: tests/test_exchange_ssp.py)."""
 
 import zipfile
 from pathlib import Path
@@ -12,11 +12,9 @@ from cosim.errors import ArchiveError, TableError, WiringError
 from cosim.master import System, simulate
 from cosim.master.algorithm import time_grid
 from cosim.master.fmu import check_archive
-from cosim.master.ssp import export_ssp, import_ssp
 from cosim.master.system import Component
 from cosim.master.table import TableSource
 from cosim.runner import run_scenario
-from cosim.scenario import load_scenario
 from cosim.traces.dymola_mat import read_dymola_mat
 from cosim.traces.io import read_csv
 
@@ -125,21 +123,6 @@ def test_archive_with_path_traversal_is_refused_before_extraction(tmp_path, libr
     assert str(info.value) == f"{evil}: entry '../../escaped.txt' escapes the extraction folder; refused before extracting anything"
     assert not (tmp_path.parent / "escaped.txt").exists()
     check_archive(library_fmus["FlexArms.ElasticJoint.OneLink"])  # a clean archive passes
-
-
-def test_ssp_export_and_import_round_trip(tmp_path):
-    path = export_ssp("ej1_tracking", tmp_path / "ej1.ssp")
-    system = import_ssp(path)
-    scenario = load_scenario("ej1_tracking")
-    assert system["connections"] == scenario["connections"]
-    assert {c["name"]: c["parameters"] for c in system["components"]} == \
-        {n: c["parameters"] for n, c in scenario["components"].items()}
-    with zipfile.ZipFile(path) as zf:
-        names = zf.namelist()
-    for comp in system["components"]:
-        assert comp["source"] in names
-    assert "resources/feedforward.csv" in names
-    assert system["inputs"] == sorted(c.split(" -> ")[0] for c in scenario["connections"] if c.startswith("feedforward."))
 
 
 def test_first_row_sees_the_initial_plant_state(library_fmus):

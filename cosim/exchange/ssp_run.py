@@ -5,7 +5,8 @@ component's ``StepSizeHint`` that is a whole multiple of the step makes it step 
 Without our own annotation the algorithm is Jacobi (every input from the outputs before the step,
 as libcosim's fixed-step algorithm does); with it, the scenario's algorithm, order, kinds,
 tolerances and recorded variables, so an exported scenario runs as the scenario itself.
-Results go to ``results/<ssp name>/{result.csv, result.mat, metrics.json}``.
+Results go to ``results/ssp/<ssp name>/{result.csv, result.mat, metrics.json}`` (apart from the
+scenarios' own results, which an SSP of the same name would otherwise overwrite).
 """
 
 import json
@@ -21,7 +22,7 @@ from cosim.traces.io import atomic_path, write_csv, write_mat4
 
 __all__ = ["simulate_ssp", "run_ssp", "RESULTS"]
 
-RESULTS = REPO / "results"
+RESULTS = REPO / "results" / "ssp"
 
 
 def _every(comp, step):
@@ -48,7 +49,7 @@ def _components(ssp, root, step):
     return out
 
 
-def simulate_ssp(path, step=None, progress=True):
+def simulate_ssp(path, step=None, progress=True, algorithm=None, stop=None):
     """Run the SSP at ``path`` (.ssp, SSP folder or .ssd) and return the master's RunResult.
 
     Parameters
@@ -56,6 +57,10 @@ def simulate_ssp(path, step=None, progress=True):
     path : path-like
     step : float, optional
         The base step; by default the SSD's FixedStepAlgorithm baseStepSize.
+    algorithm : {'gauss-seidel', 'jacobi'}, optional
+        By default our annotation's, else Jacobi.
+    stop : float, optional
+        By default the DefaultExperiment's stopTime.
     progress : bool
         Show a progress line for long runs on a terminal.
     """
@@ -64,7 +69,8 @@ def simulate_ssp(path, step=None, progress=True):
     if not step:
         raise ExchangeError(f"{path}: no step size (no com.opensimulationplatform FixedStepAlgorithm "
                             "baseStepSize annotation): give one")
-    if ssp.stop is None:
+    stop = stop or ssp.stop
+    if stop is None:
         raise ExchangeError(f"{path}: the DefaultExperiment gives no stopTime")
     with tempfile.TemporaryDirectory(prefix="cosim_ssp_run_") as tmp:
         root = unpack_ssp(path, tmp)
@@ -73,7 +79,7 @@ def simulate_ssp(path, step=None, progress=True):
         if ssp.order:
             order = ssp.order + [c.name for c in components if c.name not in ssp.order]
         with System(components, (), ssp.connections, order) as system:
-            return simulate(system, ssp.start, ssp.stop, step, ssp.algorithm, progress=progress)
+            return simulate(system, ssp.start, stop, step, algorithm or ssp.algorithm, progress=progress)
 
 
 def run_ssp(path, results=RESULTS, step=None):

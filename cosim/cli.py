@@ -82,7 +82,7 @@ def _run(args):
     if _is_ssp(args.scenario):
         from cosim.exchange.ssp_run import run_ssp
 
-        metrics = run_ssp(args.scenario, step=args.step)
+        metrics = run_ssp(args.scenario, results=getattr(args, "results", None), step=args.step)
         _print_metrics(args.scenario, metrics)
         return 0 if metrics["complete"] else 1
     status = 0

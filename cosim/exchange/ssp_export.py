@@ -121,7 +121,7 @@ def ssd_text(scenario, fmus, tables):
                              source=f"resources/tables/{path.name}")
         md = read_model_description(str(path))
         _connectors(comp, md, conns, name, [v.name for v in md.modelVariables])
-    links = ET.SubElement(system, q("ssd", "Connections"))
+    links = ET.SubElement(system, q("ssd", "Connections")) if conns else None
     for c in conns:
         ET.SubElement(links, q("ssd", "Connection"), startElement=c.source, startConnector=c.source_var,
                       endElement=c.target, endConnector=c.target_var)

@@ -82,9 +82,16 @@ def simulate_ssp(path, step=None, progress=True, algorithm=None, stop=None):
             return simulate(system, ssp.start, stop, step, algorithm or ssp.algorithm, progress=progress)
 
 
-def run_ssp(path, results=RESULTS, step=None):
-    """Run an SSP and write ``results/<name>/``; returns the metrics (complete, error, steps, wall time)."""
+def run_ssp(path, results=None, step=None):
+    """Run an SSP and write ``<results>/<name>/`` (default ``results/ssp/``).
+
+    Returns
+    -------
+    dict
+        ``complete``, ``steps``, ``wall_time_s`` and, when the run stopped early, ``error``.
+    """
     path = Path(path)
+    results = results or RESULTS
     run = simulate_ssp(path, step)
     metrics = {"complete": run.complete, "steps": run.steps, "wall_time_s": run.wall_time_s}
     if run.error:

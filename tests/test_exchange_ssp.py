@@ -267,6 +267,7 @@ def test_hand_written_ssp_runs_as_jacobi_with_its_parameter_file(hand_written, s
     (('<osp:FixedStepAlgorithm baseStepSize="0.002"/>', ""), "no step size"),
     (('resources/arm.ssv', "../arm.ssv"), "not a path inside the SSP"),
     (('endElement="arm"', 'endElement="amr"'), "names no component 'amr'"),
+    (('version="1.0" name="by_hand"', 'version="2.0" name="by_hand"'), "only SSP 1.0 is supported"),
 ])
 def test_what_the_master_cannot_run_is_refused_by_name(hand_written, edit, message):
     ssd = hand_written / "SystemStructure.ssd"
@@ -275,6 +276,15 @@ def test_what_the_master_cannot_run_is_refused_by_name(hand_written, edit, messa
     ssd.write_text(text)
     with pytest.raises(ExchangeError, match=message):
         simulate_ssp(hand_written, progress=False)
+
+
+def test_model_exchange_implementation_runs_in_the_master(hand_written):
+    """implementation="ModelExchange" makes the master integrate the FMU itself."""
+    (hand_written / "SystemStructure.ssd").write_text(HAND_WRITTEN.replace(
+        'source="resources/arm.fmu"', 'source="resources/arm.fmu" implementation="ModelExchange"'))
+    assert [c.kind for c in read_ssp(hand_written).components] == ["me", "cs"]
+    run = simulate_ssp(hand_written, progress=False)
+    assert run.complete and np.ptp(run.data["arm.q"]) > 1e-3
 
 
 def test_step_size_hint_must_be_a_multiple_of_the_step(hand_written):

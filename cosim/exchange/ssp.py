@@ -28,6 +28,7 @@ NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
 OSP_TYPE = "com.opensimulationplatform"
 FA_TYPE = "org.flexarm.cosim"
 FMU_TYPE = "application/x-fmu-sharedlibrary"
+IMPLEMENTATIONS = {"any": "cs", "CoSimulation": "cs", "ModelExchange": "me"}
 VALUE_TYPES = {"Real": float, "Integer": int, "Boolean": lambda s: s.strip() in ("true", "1"), "String": str}
 for _prefix, _uri in NS.items():
     ET.register_namespace(_prefix, _uri)
@@ -125,12 +126,17 @@ def _component(comp, read_file, origin):
     if kind != FMU_TYPE:
         raise ExchangeError(f"{origin}: component '{name}' is of type {kind}; only FMUs ({FMU_TYPE}) can run")
     out = SspComponent(name, comp.get("source"), _parameters(comp, read_file, origin))
+    implementation = comp.get("implementation", "any")
+    if implementation not in IMPLEMENTATIONS:
+        raise ExchangeError(f"{origin}: component '{name}': implementation '{implementation}' is not one of "
+                            f"{', '.join(IMPLEMENTATIONS)}")
+    out.kind = IMPLEMENTATIONS[implementation]
     hint = _annotation(comp, OSP_TYPE)
     if hint is not None and hint.tag == q("osp", "StepSizeHint"):
         out.step_hint = float(hint.get("value"))
     ours = _annotation(comp, FA_TYPE)
     if ours is not None:
-        out.kind = ours.get("kind", "cs")
+        out.kind = ours.get("kind", out.kind)
         out.every = int(ours.get("every", 1))
         out.tolerance = float(ours.get("tolerance")) if ours.get("tolerance") else None
         out.record = [r.get("variable") for r in ours.iter(q("fa", "Record"))]
@@ -178,6 +184,8 @@ def parse_ssd(text, read_file, origin):
     root = _parse(text, origin)
     if root.tag != q("ssd", "SystemStructureDescription"):
         raise ExchangeError(f"{origin}: the root element is not ssd:SystemStructureDescription (SSP 1.0)")
+    if not (root.get("version") or "").startswith("1."):
+        raise ExchangeError(f"{origin}: SSD version {root.get('version')!r}; only SSP 1.0 is supported")
     system = root.find(q("ssd", "System"))
     if system is None:
         raise ExchangeError(f"{origin}: no ssd:System element")

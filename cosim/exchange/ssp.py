@@ -18,7 +18,7 @@ from pathlib import Path, PurePosixPath
 from cosim.errors import ExchangeError
 from cosim.master.fmu import check_archive
 
-__all__ = ["SspSystem", "SspComponent", "read_ssp", "unpack_ssp", "NS", "FA_TYPE", "OSP_TYPE", "q"]
+__all__ = ["SspSystem", "SspComponent", "read_ssp", "parse_ssd", "unpack_ssp", "NS", "FA_TYPE", "OSP_TYPE", "FMU_TYPE", "q"]
 
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
       "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",

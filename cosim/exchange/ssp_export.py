@@ -20,10 +20,11 @@ from pathlib import Path
 from fmpy import read_model_description
 
 from cosim.errors import ExchangeError
-from cosim.exchange.ssp import FA_TYPE, FMU_TYPE, NS, OSP_TYPE, q
+from cosim.exchange.ssp import FA_TYPE, FMU_TYPE, OSP_TYPE, q
 from cosim.exchange.table_fmu import build_table_fmu
 from cosim.fmus import FMUS, REPO, fmu_path
 from cosim.master.system import parse_connection
+from cosim.runner import plan_scenario
 from cosim.scenario import Scenario, load_scenario
 from cosim.traces.io import atomic_path
 
@@ -161,8 +162,6 @@ def export_ssp(scenario, path, fmu_dir=FMUS):
     -------
     pathlib.Path
     """
-    from cosim.runner import plan_scenario
-
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     fmus = {name: fmu_path(c, fmu_dir) for name, c in scenario["components"].items()}

@@ -11,13 +11,14 @@ import pytest
 from scipy.integrate import cumulative_trapezoid, solve_ivp
 
 from cosim.errors import PlannerError
+from cosim.fmus import fmu_path
 from cosim.planner import flexible_link as fl
 from cosim.planner.kwon_book import AccelerationProfile, arm_matrices, discrete_lq_gain, inverse_trajectories
 from cosim.planner.profiles import RestToRest
 from cosim.planner.stable_inversion import (InverseSystem, invert_frequency_domain, invert_time_domain,
                                             output_coordinates, truncation_window)
 from cosim.reports.flexible import FIG10_CASES, fig10_rows, format_table
-from cosim.runner import fmu_path, run_scenario
+from cosim.runner import run_scenario
 from cosim.scenario import SCENARIO_DIR
 from cosim.master.algorithm import RunResult
 from cosim.traces.io import read_csv

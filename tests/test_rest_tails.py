@@ -8,10 +8,11 @@ from scipy.linalg import eigh
 from scipy.signal import lsim
 
 from cosim.errors import PlannerError
+from cosim.fmus import fmu_path
 from cosim.planner.kwon_book import AccelerationProfile, arm_matrices, inverse_trajectories
 from cosim.planner.rest_tails import (_least_squares_with_constraints, _second_differences, default_duration,
                                       state_space, transfer_torque, with_rest_tails)
-from cosim.runner import fmu_path, run_scenario
+from cosim.runner import run_scenario
 
 MOVE_KB = 40 / 47
 H = 1e-4

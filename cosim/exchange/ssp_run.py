@@ -18,7 +18,8 @@ from cosim.exchange.ssp import read_ssp, unpack_ssp
 from cosim.fmus import REPO
 from cosim.master import System, simulate
 from cosim.master.system import Component
-from cosim.traces.io import atomic_path, write_csv, write_mat4
+from cosim.traces.dymola_mat import write_dymola_mat
+from cosim.traces.io import atomic_path, write_csv
 
 __all__ = ["simulate_ssp", "run_ssp", "RESULTS"]
 
@@ -99,7 +100,7 @@ def run_ssp(path, results=None, step=None):
     folder = Path(results) / (path.stem if path.suffix in (".ssp", ".ssd") else path.name)
     folder.mkdir(parents=True, exist_ok=True)
     write_csv(folder / "result.csv", run.data)
-    write_mat4(folder / "result.mat", run.data)
+    write_dymola_mat(folder / "result.mat", run.data)
     with atomic_path(folder / "metrics.json") as tmp:
         tmp.write_text(json.dumps(metrics, indent=2) + "\n")
     return metrics

@@ -184,6 +184,16 @@ def test_cli_runs_an_ssp_file(exported, tmp_path, monkeypatch, capsys):
     assert "connection plant.theta -> controller.theta[1]" in capsys.readouterr().out
 
 
+def test_cli_export_warns_about_start_values_libcosim_skips(tmp_path, capsys):
+    (tmp_path / "swing.toml").write_text(
+        'connections = []\n[simulation]\nstop = 0.1\nstep = 0.001\n'
+        '[components.plant]\nmodel = "FlexArms.ElasticJoint.OneLink"\nparameters = { theta = 0.2 }\n')
+    assert main(["ssp", "export", str(tmp_path / "swing.ssp"), str(tmp_path / "swing.toml")]) == 0
+    err = capsys.readouterr().err
+    assert "warning: plant.theta is output (a start value, not a parameter)" in err
+    assert read_ssp(tmp_path / "swing.ssp").components[0].parameters == {"theta": 0.2}
+
+
 HAND_WRITTEN = """<?xml version="1.0" encoding="UTF-8"?>
 <ssd:SystemStructureDescription version="1.0" name="by_hand"
     xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
@@ -268,6 +278,7 @@ def test_hand_written_ssp_runs_as_jacobi_with_its_parameter_file(hand_written, s
     (('resources/arm.ssv', "../arm.ssv"), "not a path inside the SSP"),
     (('endElement="arm"', 'endElement="amr"'), "names no component 'amr'"),
     (('version="1.0" name="by_hand"', 'version="2.0" name="by_hand"'), "only SSP 1.0 is supported"),
+    (('source="resources/drive.fmu" ', ""), "component 'drive' has no source"),
 ])
 def test_what_the_master_cannot_run_is_refused_by_name(hand_written, edit, message):
     ssd = hand_written / "SystemStructure.ssd"

@@ -122,6 +122,8 @@ def _parameters(comp, read_file, origin):
 
 def _component(comp, read_file, origin):
     name = comp.get("name")
+    if not comp.get("source"):
+        raise ExchangeError(f"{origin}: component '{name}' has no source")
     kind = comp.get("type") or (FMU_TYPE if (comp.get("source") or "").endswith(".fmu") else None)
     if kind != FMU_TYPE:
         raise ExchangeError(f"{origin}: component '{name}' is of type {kind}; only FMUs ({FMU_TYPE}) can run")

@@ -22,7 +22,7 @@ from cosim.runner import _system, plan_scenario
 from cosim.scenario import Scenario, load_scenario, scenario_names
 from cosim.traces.io import read_csv, to_structured
 
-from libcosim_run import run_libcosim
+from libcosim_run import run_lcm_jacobi, run_libcosim
 
 SCHEMAS = Path(__file__).resolve().parents[1] / "cosim" / "exchange" / "schemas"
 SCENARIOS = scenario_names()
@@ -111,22 +111,42 @@ def test_libcosim_runs_the_exported_ssp_like_our_jacobi_master(exported, name):
     master's Jacobi run, within 1e-9 of each compared signal's range after every step.
 
     libcosim keeps time in whole nanoseconds and truncates the step (2/3000 s -> 666666 ns), so
-    the master runs at that step too. Multi-rate scenarios are compared at a single rate: libcosim
-    hands a slower component's outputs on at the end of its own step, our master one base step
-    after it stepped (the gap is reported in the note of issue 12)."""
+    the master runs at that step too. Multi-rate scenarios are compared at a single rate here:
+    libcosim hands a slower component's outputs on at the end of its own step, our master one
+    base step after it stepped (see the next test)."""
     key = f"{name}_single_rate" if name in MULTI_RATE else name
     scenario = load_scenario(name)
     h = int(float(scenario["simulation"]["step"]) * 1e9) * 1e-9
     steps = round(scenario["simulation"]["stop"] / h)
     signals = list(scenario["compare"]["signals"])
-    times, values = run_libcosim(exported[key], signals, steps)
+    end, values = run_libcosim(exported[key], signals, steps)
     ref = _jacobi_reference(exported[key], steps, h)
-    np.testing.assert_allclose(times, ref["time"][1:], rtol=0, atol=1e-12)
+    assert abs(end - ref["time"][-1]) < 1e-12 and len(ref) == steps + 1
     for i, sig in enumerate(signals):
         span = np.ptp(ref[sig])
         assert span > 0, sig
         err = np.max(np.abs(values[:, i] - ref[sig][1:])) / span
         assert err <= 1e-9, f"{name}: {sig} differs by {err:.3g} of its range"
+
+
+@pytest.mark.parametrize("name", MULTI_RATE)
+def test_libcosim_multi_rate_is_the_lcm_exchange_rule(exported, tmp_path, name):
+    """The multi-rate SSPs as they are: libcosim steps the controller every 10 base steps (from
+    the StepSizeHint) and passes values on a connection only at multiples of the lcm of both
+    ends' rates, a slower component's outputs showing when its step ends. The same rule written
+    out on fmpy (tests/libcosim_run.py) gives libcosim's trace to 1e-9 of range; our master's
+    Jacobi differs from both (it hands the controller's output on one base step after it stepped)."""
+    scenario = load_scenario(name)
+    h = int(float(scenario["simulation"]["step"]) * 1e9) * 1e-9
+    steps = round(scenario["simulation"]["stop"] / h)
+    signals = list(scenario["compare"]["signals"])
+    _, values = run_libcosim(exported[name], signals, steps)
+    rule = run_lcm_jacobi(exported[name], signals, steps, h, tmp_path)
+    ours = _jacobi_reference(exported[name], steps, h)
+    for i, sig in enumerate(signals):
+        span = np.ptp(values[:, i])
+        assert np.max(np.abs(values[:, i] - rule[:, i])) <= 1e-9 * span, sig
+    assert np.max(np.abs(values[:, -1] - ours[signals[-1]][1:])) > 1e-3 * np.ptp(values[:, -1])
 
 
 def test_libcosim_applies_parameters_but_not_start_values_of_states(tmp_path):

@@ -84,7 +84,10 @@ def _run(args):
 
         metrics = run_ssp(args.scenario, results=getattr(args, "results", None), step=args.step)
         _print_metrics(args.scenario, metrics)
-        return 0 if metrics["complete"] else 1
+        if not metrics["complete"]:
+            print(f"cosim run: {args.scenario} did not complete: {metrics.get('error')}", file=sys.stderr)
+            return 1
+        return 0
     status = 0
     for name in _scenarios(args):
         metrics = run_scenario(name, results=getattr(args, "results", None) or RESULTS)

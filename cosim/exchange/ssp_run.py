@@ -5,8 +5,9 @@ component's ``StepSizeHint`` that is a whole multiple of the step makes it step 
 Without our own annotation the algorithm is Jacobi (every input from the outputs before the step,
 as libcosim's fixed-step algorithm does); with it, the scenario's algorithm, order, kinds,
 tolerances and recorded variables, so an exported scenario runs as the scenario itself.
-Results go to ``results/ssp/<ssp name>/{result.csv, result.mat, metrics.json}`` (apart from the
-scenarios' own results, which an SSP of the same name would otherwise overwrite).
+Results go to ``results/ssp/<ssp name>/{result.csv, result.mat, metrics.json}`` (and
+``strings.csv`` for String outputs), apart from the scenarios' own results, which an SSP of the
+same name would otherwise overwrite.
 """
 
 import json
@@ -19,7 +20,7 @@ from cosim.fmus import REPO
 from cosim.master import System, simulate
 from cosim.master.system import Component
 from cosim.traces.dymola_mat import write_dymola_mat
-from cosim.traces.io import atomic_path, write_csv
+from cosim.traces.io import atomic_path, write_csv, write_strings
 
 __all__ = ["simulate_ssp", "run_ssp", "RESULTS"]
 
@@ -101,6 +102,8 @@ def run_ssp(path, results=None, step=None):
     folder.mkdir(parents=True, exist_ok=True)
     write_csv(folder / "result.csv", run.data)
     write_dymola_mat(folder / "result.mat", run.data)
+    if run.strings:
+        write_strings(folder / "strings.csv", run.strings)
     with atomic_path(folder / "metrics.json") as tmp:
         tmp.write_text(json.dumps(metrics, indent=2) + "\n")
     return metrics

@@ -329,3 +329,48 @@ def test_step_size_hint_must_be_a_multiple_of_the_step(hand_written):
         '    </ssd:Elements>'))
     with pytest.raises(ExchangeError, match="StepSizeHint 0.005 s is not a whole multiple of the step 0.002 s"):
         simulate_ssp(hand_written, progress=False)
+
+
+REFERENCE_FMUS = Path(__file__).resolve().parents[1].parent / "shared" / "reference-fmus"
+needs_reference_fmus = pytest.mark.skipif(not (REFERENCE_FMUS / "Feedthrough.fmu").is_file(),
+                                          reason="../shared/reference-fmus (third-party test FMUs) is absent")
+
+
+def _feedthrough_pair(tmp_path, tables=None, connections=None):
+    fmu = str(REFERENCE_FMUS / "Feedthrough.fmu")
+    settings = {"simulation": {"stop": 0.05, "step": 0.01, "algorithm": "jacobi"},
+                "components": {"a": {"fmu": fmu, "parameters": {"Int32_input": 7, "Boolean_input": True,
+                                                                "String_input": "hello", "Float64_continuous_input": 1.5}},
+                               "b": {"fmu": fmu}},
+                "connections": connections or ["a.Int32_output -> b.Int32_input", "a.Boolean_output -> b.Boolean_input",
+                                               "a.Float64_continuous_output -> b.Float64_continuous_input"]}
+    if tables:
+        settings["tables"] = tables
+    return Scenario("pair", tmp_path / "pair.toml", settings)
+
+
+@needs_reference_fmus
+def test_typed_parameters_and_connections_travel_through_the_ssp(tmp_path, schemas):
+    """Another exporter's FMU: Integer, Boolean and String start values go into the SSV with their
+    types, typed connections element to element, and the SSP runs in our master and libcosim."""
+    path = export_ssp(_feedthrough_pair(tmp_path), tmp_path / "pair.ssp")
+    for schema in schemas:
+        assert schema.is_valid(_ssd(path))
+    assert read_ssp(path).components[0].parameters == {"Int32_input": 7, "Boolean_input": True,
+                                                        "String_input": "hello", "Float64_continuous_input": 1.5}
+    run = simulate_ssp(path, progress=False)
+    assert run.complete, run.error
+    assert set(run.data["b.Int32_output"][1:]) == {7.0} and set(run.data["b.Boolean_output"][1:]) == {1.0}
+    assert set(run.data["b.Float64_continuous_output"][1:]) == {1.5}
+    _, values = run_libcosim(path, ["b.Float64_continuous_output"], 5)
+    assert list(values[:, 0]) == [1.5] * 5
+
+
+@needs_reference_fmus
+def test_a_table_feeding_an_integer_input_is_not_exported(tmp_path):
+    (tmp_path / "t.csv").write_text("time,mode\n0,1\n1,2\n")
+    scenario = _feedthrough_pair(tmp_path, tables={"t": {"csv": str(tmp_path / "t.csv"), "interpolation": "hold"}},
+                                 connections=["t.mode -> b.Int32_input"])
+    with pytest.raises(ExchangeError, match="b.Int32_input is Integer, and a table FMU has Real outputs only"):
+        export_ssp(scenario, tmp_path / "x.ssp")
+    assert not (tmp_path / "x.ssp").exists()

@@ -138,6 +138,17 @@ def ssd_text(scenario, fmus, tables):
     return ET.tostring(root, encoding="unicode", xml_declaration=True) + "\n"
 
 
+def _check_table_targets(scenario, fmus):
+    """Table FMUs have Real outputs only: a table column feeding another type cannot be exported."""
+    tables = set(scenario.get("tables", {}))
+    for c in (parse_connection(text) for text in scenario["connections"]):
+        if c.source in tables and c.target in fmus:
+            var = {v.name: v for v in read_model_description(str(fmus[c.target])).modelVariables}.get(c.target_var)
+            if var is not None and var.type != "Real":
+                raise ExchangeError(f"connection '{c}': {c.target}.{c.target_var} is {var.type}, and a table "
+                                    "FMU has Real outputs only; this table cannot be exported")
+
+
 def _table_fmus(scenario, planned, folder):
     """One table FMU per table of the scenario, written into ``folder``."""
     out = {}
@@ -170,6 +181,7 @@ def export_ssp(scenario, path, fmu_dir=FMUS):
         if by_file.setdefault(fmu.name, fmu) != fmu:
             raise ExchangeError(f"component '{name}': {fmu} and {by_file[fmu.name]} would both be "
                                 f"resources/{fmu.name} in the SSP")
+    _check_table_targets(scenario, fmus)
     planned = plan_scenario(scenario, fmu_dir)
     path = Path(path)
     with tempfile.TemporaryDirectory(prefix="cosim_ssp_") as tmp:

@@ -196,7 +196,7 @@ def _list(args):
 
 def _info(args):
     from cosim.catalog import describe_fmu, format_description
-    from cosim.runner import fmu_path
+    from cosim.fmus import fmu_path
 
     target = args.target
     path = Path(target) if target.endswith(".fmu") else fmu_path({"model": target})

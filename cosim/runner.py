@@ -18,8 +18,7 @@ from cosim.traces.dymola_mat import write_dymola_mat
 from cosim.traces.io import atomic_path, read_csv, to_structured, write_csv, write_strings
 from cosim.traces.metrics import compute_metrics
 
-__all__ = ["run_scenario", "plan_scenario", "compare_scenario", "bless_scenario", "fmu_path",
-           "RESULTS", "REFERENCES", "FMUS"]
+__all__ = ["run_scenario", "plan_scenario", "compare_scenario", "bless_scenario", "RESULTS", "REFERENCES"]
 
 BUILTIN_PLANNERS = {"elastic_joint": "cosim.planner.elastic_joint_plans:tracking",
                     "elastic_joint_motor": "cosim.planner.elastic_joint_plans:motor_trajectory",

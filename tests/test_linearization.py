@@ -215,7 +215,7 @@ CONTROLLER = "FlexArms.Control.HybridPlanarLinearizing"
 def _fresh_fmu(class_name):
     """fmus/<id>.fmu, rebuilt when older than its .mo source (what `cosim run` would use)."""
     from cosim.compiler import build
-    from cosim.runner import FMUS
+    from cosim.fmus import FMUS
 
     path = FMUS / (class_name.replace(".", "_") + ".fmu")
     source = Path(__file__).resolve().parents[1] / "modelica" / (class_name.replace(".", "/") + ".mo")

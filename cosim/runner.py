@@ -7,8 +7,8 @@ and ``tests/reference/<name>.csv`` (compared signals only, written by :func:`ble
 import json
 from pathlib import Path
 
-from cosim.compiler import build
 from cosim.errors import PlannerError, ScenarioError
+from cosim.fmus import FMUS, fmu_path
 from cosim.master import System, simulate
 from cosim.master.system import Component
 from cosim.master.table import TableSource
@@ -18,8 +18,7 @@ from cosim.traces.dymola_mat import write_dymola_mat
 from cosim.traces.io import atomic_path, read_csv, to_structured, write_csv, write_strings
 from cosim.traces.metrics import compute_metrics
 
-__all__ = ["run_scenario", "plan_scenario", "compare_scenario", "bless_scenario", "fmu_path",
-           "RESULTS", "REFERENCES", "FMUS"]
+__all__ = ["run_scenario", "plan_scenario", "compare_scenario", "bless_scenario", "RESULTS", "REFERENCES"]
 
 BUILTIN_PLANNERS = {"elastic_joint": "cosim.planner.elastic_joint_plans:tracking",
                     "elastic_joint_motor": "cosim.planner.elastic_joint_plans:motor_trajectory",
@@ -28,20 +27,6 @@ BUILTIN_PLANNERS = {"elastic_joint": "cosim.planner.elastic_joint_plans:tracking
                     "hybrid_planar": "cosim.analysis.hybrid_planner:plan"}
 RESULTS = REPO / "results"
 REFERENCES = REPO / "tests" / "reference"
-FMUS = REPO / "fmus"
-
-
-def fmu_path(settings, fmu_dir=FMUS):
-    """The FMU of a component: ``fmu`` (a path) or ``model`` (built into fmus/ when missing)."""
-    if "fmu" in settings:
-        path = Path(settings["fmu"])
-        return path if path.is_absolute() else REPO / path
-    if "model" not in settings:
-        raise ScenarioError("a component needs 'model' (a Modelica class) or 'fmu' (a path)")
-    path = Path(fmu_dir) / (settings["model"].replace(".", "_") + ".fmu")
-    if not path.is_file():
-        build([settings["model"]], out_dir=fmu_dir)
-    return path
 
 
 def _planner_function(kind, scenario):

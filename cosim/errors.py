@@ -23,6 +23,7 @@ __all__ = [
     "SimulationTerminated",
     "ScenarioError",
     "PlannerError",
+    "ConvergenceError",
     "AnalysisError",
 ]
 
@@ -148,6 +149,20 @@ class ScenarioError(CosimError):
 
 class PlannerError(CosimError):
     """A planner cannot produce the requested feedforward (the reason is named)."""
+
+
+class ConvergenceError(PlannerError):
+    """An iterative planner did not converge.
+
+    Attributes
+    ----------
+    history : list of float
+        The update of every iteration made, in order.
+    """
+
+    def __init__(self, message, history):
+        self.history = list(history)
+        super().__init__(message)
 
 
 class AnalysisError(StructureError):

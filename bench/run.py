@@ -7,6 +7,8 @@
    horizon and step, driven by an input table (goal: at most 2.0). Best of 5 runs each.
 3. The same closed loop in a bare C loop over the same FMUs (``bare_loop.c``): the floor for the
    master's per-step cost.
+4. The stable inversions (bench/flexible_inversion.py) and the FLEXARM end-effector inversion at
+   N = 4 000 and 64 000 (bench/end_effector.py).
 """
 
 import tempfile
@@ -99,6 +101,7 @@ def bare_loop_against_master(name="ej1_tracking"):
 
 
 if __name__ == "__main__":
+    import end_effector
     import flexible_inversion
 
     main()
@@ -106,3 +109,5 @@ if __name__ == "__main__":
     bare_loop_against_master()
     print()
     flexible_inversion.main()
+    print()
+    end_effector.main()

@@ -122,7 +122,8 @@ def _ssp(args):
     return 0
 
 
-REPORTS = ["cosim.reports.elastic_joint:main", "cosim.reports.flexible:table", "cosim.analysis.hybrid_report:report"]
+REPORTS = ["cosim.reports.elastic_joint:main", "cosim.reports.flexible:table", "cosim.analysis.hybrid_report:report",
+           "cosim.reports.flexarm:report"]
 
 
 def _report(args):

@@ -200,8 +200,11 @@ def _kwon_rest_tails(results, out):
 
 def plot_all(results=RESULTS):
     """Write every figure to results/plots/ (the runs must exist); returns the paths."""
+    from cosim.reports import flexarm
+
     out = Path(results) / "plots"
-    return _deluca_plots(results, out) + _kwon_fig7_8(out) + _kwon_runs(results, out) + _kwon_rest_tails(results, out)
+    return (_deluca_plots(results, out) + _kwon_fig7_8(out) + _kwon_runs(results, out) + _kwon_rest_tails(results, out)
+            + flexarm.plots(results, out))
 
 
 def table(results=RESULTS):

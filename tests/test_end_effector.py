@@ -190,8 +190,10 @@ def test_peaks_precharge_and_discharge(solution):
 
 
 def test_window_start_state_is_rest(solution):
+    """The whole state at t = 0 (all 8 states of the FMU): rest to within the window's cost."""
     state = solution.start_state
     print(f"state at the window start: {state}")
+    assert len(state) == 8 and "ddelta[2]" in state and "dtheta[1]" in state
     assert max(abs(v) for v in state.values()) < 1e-10
 
 
@@ -204,7 +206,7 @@ def runs(tmp_path_factory):
     folder = out / "flexarm_end_effector"
     data = {None: read_csv(folder / "result.csv")}
     data.update({v: read_csv(folder / v / "result.csv") for v in metrics["variants"]})
-    return metrics, data
+    return metrics, data, out
 
 
 def _errors(d):
@@ -215,7 +217,7 @@ def _errors(d):
 def test_scenario_tracks_the_end_effector(runs):
     """Open loop <= 2e-5 rad on both outputs over [0, 4]; motor PD (Kp 200, Kd 20) + ff <= 1e-5;
     the joint path leaves >= 0.1 rad; max_tracking_error is the max over both outputs."""
-    metrics, data = runs
+    metrics, data, _ = runs
     base, open_loop, joint = (_errors(data[k]) for k in (None, "open_loop", "joint_path"))
     ratio = max(joint) / max(base)
     print(f"max |y_E - y_Ed| (theta1, tip): PD + ff {base[0]:.2e}, {base[1]:.2e}; open loop {open_loop[0]:.2e}, "
@@ -229,6 +231,23 @@ def test_scenario_tracks_the_end_effector(runs):
     vib = np.ptp(data["joint_path"]["plant.y_tip"][after]) / 2
     print(f"joint path: tip vibration amplitude after t = 3 s: {vib:.3f} rad (issue 0.09)")
     assert vib == pytest.approx(0.09, abs=0.01)
+
+
+def test_figures_5_and_6_are_written(runs):
+    from cosim.reports.flexarm import plots
+
+    paths = plots(results=runs[2])
+    assert [p.name for p in paths] == ["deluca_fig5_flexarm_torques.png", "deluca_fig6_flexarm_stroboscopic.png"]
+    assert all(p.stat().st_size > 10_000 for p in paths)
+
+
+def test_drawn_forearm_tip_is_the_model_tip_angle():
+    """Fig. 6's mode shapes meet the model at the tip: phi_i(l2) / l2 = phiL_i."""
+    from cosim.reports.flexarm import _plant_parameters, forearm_shapes
+
+    _, l2, phiL = _plant_parameters()
+    np.testing.assert_allclose(forearm_shapes(np.array([0.0, l2]), l2, phiL)[:, 1] / l2, phiL, rtol=1e-12)
+    np.testing.assert_allclose(forearm_shapes(np.array([0.0]), l2, phiL)[:, 0], 0.0, atol=1e-12)
 
 
 # ---- bad input ----------------------------------------------------------------------------------

@@ -120,12 +120,11 @@ class Inversion:
 
     @property
     def start_state(self):
-        """delta, delta' and every requested variable at the window start (dict by name)."""
-        e = self.evaluate(self.time[:1], side=1)
-        out = {f"delta[{i + 1}]": float(e["delta"][i, 0]) for i in range(self.arm.n_f)}
-        out.update({f"ddelta[{i + 1}]": float(e["ddelta"][i, 0]) for i in range(self.arm.n_f)})
-        out.update({name: float(e["variables"][i, 0]) for i, name in enumerate(self.arm.variable_names)})
-        return out
+        """The model's whole state at the window start (dict by state name, the FMU's names)."""
+        t = self.time[:1]
+        d, dd = self._spline(t).T, self._spline(t, 1).T
+        x = np.array(self.arm.state(d[:, 0], dd[:, 0], self.path.jet(t, side=1)[:, 0])).ravel()
+        return dict(zip(self.arm.state_names, map(float, x)))
 
     def peaks(self):
         """Peak |tau| per joint in the motion (one-sided limits at the jumps included), and the

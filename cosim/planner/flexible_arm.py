@@ -56,6 +56,9 @@ class FlexibleArm:
     evaluate : casadi.Function
         (delta, ddelta, jet) -> the model variables ``variable_names`` along the path.
     variable_names : list of str
+    state : casadi.Function
+        (delta, ddelta, jet) -> the model's state vector (``state_names``, the FMU's order).
+    state_names : list of str
     """
 
     class_name: str
@@ -69,6 +72,8 @@ class FlexibleArm:
     torque: ca.Function
     evaluate: ca.Function
     variable_names: list
+    state: ca.Function
+    state_names: list
 
     @property
     def zero_dynamics(self):
@@ -238,4 +243,4 @@ def load_flexible_arm(class_name, outputs, parameters=None, variables=(), rest=N
     args = [d, dd, jet]
     return FlexibleArm(class_name, list(outputs), n_j, n_f, A, D, K,
                        ca.Function("N", args, [N]), ca.Function("tau", args, [tau_expr, ddd_eq]),
-                       ca.Function("variables", args, [out]), list(variables))
+                       ca.Function("variables", args, [out]), list(variables), ca.Function("x", args, [x]), states)

@@ -144,12 +144,6 @@ class _Model:
         return values[name]
 
 
-def _random_points(syms, count=3, seed=0):
-    """Random values (O(1) angles and rates, deformations ~0.01) for the numeric structure checks."""
-    rng = np.random.default_rng(seed)
-    return [rng.uniform(-1.0, 1.0, s.numel()) * scale for s, scale in syms for _ in range(count)]
-
-
 def _constant(expr, syms, what, class_name):
     """The value of ``expr`` (SX) after checking numerically that it does not depend on ``syms``."""
     fun = ca.Function("check", [s for s, _ in syms], [expr])
@@ -163,22 +157,61 @@ def _constant(expr, syms, what, class_name):
     return ref
 
 
-def _output_map(model, names, outputs):
+def _output_map(model, outputs):
     """C_theta, C_delta of y = C_theta theta + C_delta delta (checked linear, velocity-free)."""
     n_j, n_f = model.n_j, model.n_f
-    th, dth, d, dd, tau = (ca.SX.sym(k, n) for k, n in (("th", n_j), ("dth", n_j), ("d", n_f), ("dd", n_f), ("u", n_j)))
+    th, dth, d, dd, tau = (ca.SX.sym(k, n) for k, n in
+                           (("th", n_j), ("dth", n_j), ("d", n_f), ("dd", n_f), ("u", n_j)))
     _, values = model.solve(model.state_vector(th, dth, d, dd), tau)
     y = ca.vertcat(*[model.variable(values, name) for name in outputs])
     syms = [(th, 3.0), (dth, 3.0), (d, 0.1), (dd, 1.0), (tau, 10.0)]
     cls = model.flat.class_name
-    C = _constant(ca.jacobian(y, ca.vertcat(th, d)), syms, f"the output map d({', '.join(outputs)})/d(theta, delta)", cls)
-    rest = _constant(ca.jacobian(y, ca.vertcat(dth, dd, tau)), syms, "the outputs' dependence on velocities and torque", cls)
+    C = _constant(ca.jacobian(y, ca.vertcat(th, d)), syms,
+                  f"the output map d({', '.join(outputs)})/d(theta, delta)", cls)
+    rest = _constant(ca.jacobian(y, ca.vertcat(dth, dd, tau)), syms,
+                     "the outputs' dependence on velocities and torque", cls)
     if np.any(np.abs(rest) > CHECK_TOL) or len(outputs) != n_j:
         raise PlannerError(f"{cls}: the outputs {outputs} must be {n_j} positions (linear in theta, delta)")
     C_theta, C_delta = C[:, :n_j], C[:, n_j:]
     if abs(np.linalg.det(C_theta)) < 1e-9:
         raise PlannerError(f"{cls}: the outputs {outputs} do not determine the joint angles (C_theta singular)")
     return C_theta, C_delta
+
+
+class _PathEquations:
+    """The residual R = M (q'' - f) with theta = C_theta^-1 (y - C_delta delta) substituted, as SX
+    of delta, delta', delta'' (d, dd, ddd), the output jet and tau."""
+
+    def __init__(self, model, outputs):
+        n_j, n_f = model.n_j, model.n_f
+        C_theta, C_delta = _output_map(model, outputs)
+        Ci = np.linalg.inv(C_theta)
+        P = Ci @ C_delta
+        self.d, self.dd, self.ddd, self.tau = (ca.SX.sym(k, n) for k, n in
+                                               (("d", n_f), ("dd", n_f), ("ddd", n_f), ("u", n_j)))
+        self.jet = ca.SX.sym("jet", 3 * n_j)
+        y, dy, ddy = self.jet[:n_j], self.jet[n_j:2 * n_j], self.jet[2 * n_j:]
+        theta, dtheta, ddtheta = (ca.mtimes(ca.DM(Ci), a) - ca.mtimes(ca.DM(P), b)
+                                  for a, b in ((y, self.d), (dy, self.dd), (ddy, self.ddd)))
+        self.x = model.state_vector(theta, dtheta, self.d, self.dd)
+        dx, self.values = model.solve(self.x, self.tau)
+        states = [v.name for v in model.flat.states]
+        acc = ca.vertcat(*[dx[states.index(nm)] for nm in model.groups["joint_velocities"] + model.groups["mode_velocities"]])
+        n, inertia = n_j + n_f, model.names["inertia"]
+        M = ca.vertcat(*[ca.horzcat(*[model.variable(self.values, f"{inertia}[{i + 1},{j + 1}]") for j in range(n)])
+                         for i in range(n)])
+        self.R = ca.mtimes(M, ca.vertcat(ddtheta, self.ddd) - acc)
+        self.syms = [(self.d, 0.1), (self.dd, 1.0), (self.ddd, 10.0), (self.jet, 3.0), (self.tau, 10.0)]
+
+
+def _eliminate_torque(eq, n_j, class_name):
+    """(B_theta, R0, F): the joint rows of B, R at tau = 0, the tau-free mode rows R0_delta - E R0_theta."""
+    B = -_constant(ca.jacobian(eq.R, eq.tau), eq.syms, "the input matrix B", class_name)
+    if abs(np.linalg.det(B[:n_j])) < 1e-9:
+        raise PlannerError(f"{class_name}: the joint rows of B are singular: the torques do not drive the joints")
+    E = B[n_j:] @ np.linalg.inv(B[:n_j])
+    R0 = ca.substitute(eq.R, eq.tau, ca.SX.zeros(n_j))
+    return B[:n_j], R0, R0[n_j:] - ca.mtimes(ca.DM(E), R0[:n_j])
 
 
 def load_flexible_arm(class_name, outputs, parameters=None, variables=(), rest=None, names=None, library=None):
@@ -205,42 +238,23 @@ def load_flexible_arm(class_name, outputs, parameters=None, variables=(), rest=N
         The model is not of this form (names, sizes, a non-constant B or A, outputs).
     """
     flat = flatten_class(library or parse_library(), class_name)
-    names = {**NAMES, **(names or {})}
-    model = _Model(flat, names, parameters or {})
+    model = _Model(flat, {**NAMES, **(names or {})}, parameters or {})
     n_j, n_f = model.n_j, model.n_f
-    C_theta, C_delta = _output_map(model, names, list(outputs))
-    Ci = np.linalg.inv(C_theta)
-    P = Ci @ C_delta
-    d, dd, ddd, tau = (ca.SX.sym(k, n) for k, n in (("d", n_f), ("dd", n_f), ("ddd", n_f), ("u", n_j)))
-    jet = ca.SX.sym("jet", 3 * n_j)
-    y, dy, ddy = jet[:n_j], jet[n_j:2 * n_j], jet[2 * n_j:]
-    theta, dtheta, ddtheta = (ca.mtimes(ca.DM(Ci), a) - ca.mtimes(ca.DM(P), b) for a, b in ((y, d), (dy, dd), (ddy, ddd)))
-    x = model.state_vector(theta, dtheta, d, dd)
-    dx, values = model.solve(x, tau)
-    states = [v.name for v in flat.states]
-    acc = ca.vertcat(*[dx[states.index(n)] for n in model.groups["joint_velocities"] + model.groups["mode_velocities"]])
-    n = n_j + n_f
-    M = ca.vertcat(*[ca.horzcat(*[model.variable(values, f"{names['inertia']}[{i + 1},{j + 1}]") for j in range(n)])
-                     for i in range(n)])
-    R = ca.mtimes(M, ca.vertcat(ddtheta, ddd) - acc)
-    syms = [(d, 0.1), (dd, 1.0), (ddd, 10.0), (jet, 3.0), (tau, 10.0)]
-    B = -_constant(ca.jacobian(R, tau), syms, "the input matrix B", class_name)
-    if abs(np.linalg.det(B[:n_j])) < 1e-9:
-        raise PlannerError(f"{class_name}: the joint rows of B are singular: the torques do not drive the joints")
-    E = B[n_j:] @ np.linalg.inv(B[:n_j])
-    R0 = ca.substitute(R, tau, ca.SX.zeros(n_j))
-    F = R0[n_j:] - ca.mtimes(ca.DM(E), R0[:n_j])
-    A = _constant(ca.jacobian(F, ddd), syms, "the deformation inertia A (coefficient of delta'')", class_name)
+    eq = _PathEquations(model, list(outputs))
+    d, dd, ddd, jet = eq.d, eq.dd, eq.ddd, eq.jet
+    B_theta, R0, F = _eliminate_torque(eq, n_j, class_name)
+    A = _constant(ca.jacobian(F, ddd), eq.syms, "the deformation inertia A (coefficient of delta'')", class_name)
     rest_jet = np.concatenate([np.zeros(n_j) if rest is None else np.asarray(rest, float), np.zeros(2 * n_j)])
     at_rest = ca.Function("lin", [d, dd, ddd, jet], [ca.jacobian(F, dd), ca.jacobian(F, d)])
     D, K = (np.array(v) for v in at_rest(np.zeros(n_f), np.zeros(n_f), np.zeros(n_f), rest_jet))
     N = ca.mtimes(ca.DM(A), ddd) + ca.mtimes(ca.DM(D), dd) + ca.mtimes(ca.DM(K), d) - F
     N = ca.substitute(N, ddd, ca.SX.zeros(n_f))  # F is affine in delta'' with the constant A
     ddd_eq = ca.solve(ca.DM(A), N - ca.mtimes(ca.DM(D), dd) - ca.mtimes(ca.DM(K), d))
-    tau_expr = ca.mtimes(ca.DM(np.linalg.inv(B[:n_j])), ca.substitute(R0[:n_j], ddd, ddd_eq))
-    out = ca.vertcat(*[ca.substitute(model.variable(values, v), tau, tau_expr) for v in variables]) \
-        if variables else ca.SX.zeros(0)
+    tau_expr = ca.mtimes(ca.DM(np.linalg.inv(B_theta)), ca.substitute(R0[:n_j], ddd, ddd_eq))
+    out = (ca.vertcat(*[ca.substitute(model.variable(eq.values, v), eq.tau, tau_expr) for v in variables])
+           if variables else ca.SX.zeros(0))
     args = [d, dd, jet]
     return FlexibleArm(class_name, list(outputs), n_j, n_f, A, D, K,
                        ca.Function("N", args, [N]), ca.Function("tau", args, [tau_expr, ddd_eq]),
-                       ca.Function("variables", args, [out]), list(variables), ca.Function("x", args, [x]), states)
+                       ca.Function("variables", args, [out]), list(variables), ca.Function("x", args, [eq.x]),
+                       [v.name for v in flat.states])

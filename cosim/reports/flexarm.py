@@ -5,7 +5,9 @@ tracking errors of the variants).
 Fig. 6 draws the forearm from the beam's mode shapes (:func:`cosim.beam.fit_deluca`, the fit the
 model's phiL comes from), each scaled so that phi_i(l) / l is the model's phiL_i exactly; a
 point x of the forearm is p = l1 (c1, s1) + x (c12, s12) + w(x) (-s12, c12), w = sum phi_i delta_i
-(the model's Documentation).
+(the model's Documentation). The scale is 0.7 = 1/l2 in magnitude: the model's phiL equals the
+fit's phi_i(l), not phi_i(l)/l as its description says; the drawing follows the model (its
+y_tip), so the drawn tip lies on the model's tip angle.
 """
 
 import json

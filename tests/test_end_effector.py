@@ -189,6 +189,24 @@ def test_peaks_precharge_and_discharge(solution):
     assert abs(solution.torque(np.array([2.001]))[0, 0]) == pytest.approx(3.38, abs=0.01)
 
 
+def test_table_torque_is_the_mean_over_each_sample():
+    """tau_d[k] = mean of tau over [t_k, t_k + h] (the drive holds it), checked against a
+    64-point trapezoid of the planner's own torque; point values differ by O(h tau')."""
+    scenario = load_scenario("flexarm_end_effector")
+    table = plan_scenario(scenario)
+    result, _, h = inversion(scenario, "fmus")
+    k = np.arange(0, 4000, 7)
+    s = table["time"][k][:, None] + np.linspace(0.0, h, 65)[None]
+    tau = result.torque(s.ravel()).reshape(2, *s.shape)
+    mean = np.trapezoid(tau, s[0] - s[0, 0], axis=2) / h
+    peak = result.peaks()["motion"]
+    for i in range(2):
+        err = np.max(np.abs(table[f"tau_d[{i + 1}]"][k] - mean[i])) / peak[i]
+        point = np.max(np.abs(table[f"tau_d[{i + 1}]"][k] - tau[i, :, 0])) / peak[i]
+        print(f"tau{i + 1}: table vs sample mean {err:.1e} of peak; vs point value {point:.1e}")
+        assert err < 1e-6 and point > 1e-3
+
+
 def test_window_start_state_is_rest(solution):
     """The whole state at t = 0 (all 8 states of the FMU): rest to within the window's cost."""
     state = solution.start_state

@@ -297,6 +297,14 @@ def test_jumps_between_table_samples_are_refused(arm):
         invert_periodic(arm, OutputPath([0, 0], [HALF_PI, HALF_PI], 2.0, 1.0005), (0.0, 4.0), 4000)
 
 
+def test_jumps_between_table_samples_are_refused_by_the_scenario_planner():
+    """On the inversion grid (1/4 ms) but not on the 1 ms table grid: a held sample would straddle it."""
+    scenario = load_scenario("flexarm_end_effector")
+    scenario.settings["planner"]["t0"] = 1.0005
+    with pytest.raises(PlannerError, match="between samples of the 0.001 s grid"):
+        plan_scenario(scenario)
+
+
 def test_tip_output_cannot_be_integrated_forward(arm, path):
     with pytest.raises(PlannerError, match="outside the open left half plane"):
         integrate_causal(arm, path, (0.0, 4.0), 4000)

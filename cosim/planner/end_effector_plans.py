@@ -60,6 +60,7 @@ def inversion(scenario, fmu_dir):
     sim = scenario["simulation"]
     window = cfg.get("window", [sim.get("start", 0.0), sim["stop"]])
     h = table_step(scenario)
+    path.check_window(window, h)  # the jumps of y'' on the table grid: no held sample straddles one
     n = int(round((window[1] - window[0]) / h)) * int(cfg.get("oversampling", OVERSAMPLING))
     options = {"tol": float(cfg.get("tolerance", ee.TOLERANCE)),
                "max_iterations": int(cfg.get("max_iterations", ee.MAX_ITERATIONS))}

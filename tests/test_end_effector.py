@@ -251,9 +251,11 @@ def test_scenario_tracks_the_end_effector(runs):
     assert vib == pytest.approx(0.09, abs=0.01)
 
 
-def test_figures_5_and_6_are_written(runs):
-    from cosim.reports.flexarm import plots
+def test_figures_5_and_6_and_the_report_are_written(runs):
+    from cosim.reports.flexarm import plots, report
 
+    assert report(results=runs[2]) == 0
+    assert "joint path / end-effector inversion" in (runs[2] / "flexarm_end_effector_report.txt").read_text()
     paths = plots(results=runs[2])
     assert [p.name for p in paths] == ["deluca_fig5_flexarm_torques.png", "deluca_fig6_flexarm_stroboscopic.png"]
     assert all(p.stat().st_size > 10_000 for p in paths)

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from cosim.runner import FMUS, RESULTS, fmu_path
-from cosim.traces.io import read_csv
+from cosim.traces.io import atomic_path, read_csv
 
 __all__ = ["SCENARIO", "ISSUE_PERCENT", "plots", "report", "forearm_shapes"]
 
@@ -101,29 +101,41 @@ def plots(results=RESULTS, out=None):
     return [_fig5(d, out), _fig6(d, out)]
 
 
-def report(results=RESULTS):
-    """Print the issue-13 figures: update history, peaks, precharge / discharge percentages (against
-    the prototype's), tracking errors of the runs (metrics.json) and the joint-path ratio."""
+def _report_lines(results):
     from cosim.planner.end_effector_plans import inversion
     from cosim.scenario import load_scenario
 
-    print("FLEXARM end-effector tracking (De Luca 2000, section 5.2):")
+    lines = ["FLEXARM end-effector tracking (De Luca 2000, section 5.2):"]
     result, _, _ = inversion(load_scenario(SCENARIO), FMUS)
-    print("  update history: " + ", ".join(f"{u:.2g}" for u in result.history))
+    lines.append("  update history: " + ", ".join(f"{u:.2g}" for u in result.history))
     pk = result.peaks()
-    print("  in-motion peaks: " + ", ".join(f"tau{i + 1} {v:.3f} N m" for i, v in enumerate(pk["motion"])))
+    lines.append("  in-motion peaks: " + ", ".join(f"tau{i + 1} {v:.3f} N m" for i, v in enumerate(pk["motion"])))
+    lines.append("  (the peak is the supremum, the one-sided limit after a jump included; the prototype took it "
+                 "on the 1 ms grid, tau1 3.38 N m at t = 2.001 s, so its tau1 percentages are 3.66/3.38 higher)")
     for key, issue in ISSUE_PERCENT.items():
-        print(f"  {key} peak: " + ", ".join(f"tau{i + 1} {100 * v:.1f} % (issue {n} %)"
-                                            for i, (v, n) in enumerate(zip(pk[key], issue))))
+        lines.append(f"  {key} peak: " + ", ".join(f"tau{i + 1} {100 * v:.1f} % (issue {n} %)"
+                                                   for i, (v, n) in enumerate(zip(pk[key], issue))))
     path = Path(results) / SCENARIO / "metrics.json"
     if not path.is_file():
-        print(f"  no run in {path.parent}: cosim run {SCENARIO}")
-        return 1
+        return lines + [f"  no run in {path.parent}: cosim run {SCENARIO}"], False
     m = json.loads(path.read_text())
     runs = {"PD + ff": m, **m.get("variants", {})}
     for name, v in runs.items():
-        print(f"  {name:10s} max |y_E - y_Ed| over both outputs: {v['max_tracking_error']:.3g} rad")
+        lines.append(f"  {name:10s} max |y_E - y_Ed| over both outputs: {v['max_tracking_error']:.3g} rad")
     if "joint_path" in runs:
         ratio = runs["joint_path"]["max_tracking_error"] / m["max_tracking_error"]
-        print(f"  joint path / end-effector inversion: x{ratio:.3g}")
-    return 0
+        lines.append(f"  joint path / end-effector inversion: x{ratio:.3g}")
+    return lines, True
+
+
+def report(results=RESULTS):
+    """Print the issue-13 figures (update history, peaks, precharge / discharge percentages against
+    the prototype's, tracking errors of the runs and the joint-path ratio) and store them as
+    results/flexarm_end_effector_report.txt; 1 when the run is missing."""
+    lines, complete = _report_lines(results)
+    text = "\n".join(lines)
+    print(text)
+    Path(results).mkdir(parents=True, exist_ok=True)
+    with atomic_path(Path(results) / f"{SCENARIO}_report.txt") as tmp:
+        tmp.write_text(text + "\n")
+    return 0 if complete else 1

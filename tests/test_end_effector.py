@@ -11,7 +11,7 @@ from cosim.planner.end_effector import OutputPath, integrate_causal, invert_peri
 from cosim.planner.end_effector_plans import inversion
 from cosim.planner.flexible_arm import load_flexible_arm
 from cosim.planner.flexible_link import fmu_parameters, parameter_array
-from cosim.runner import fmu_path, plan_scenario, run_scenario
+from cosim.runner import FMUS, fmu_path, plan_scenario, run_scenario
 from cosim.scenario import load_scenario
 from cosim.traces.io import read_csv
 
@@ -194,7 +194,7 @@ def test_table_torque_is_the_mean_over_each_sample():
     64-point trapezoid of the planner's own torque; point values differ by O(h tau')."""
     scenario = load_scenario("flexarm_end_effector")
     table = plan_scenario(scenario)
-    result, _, h = inversion(scenario, "fmus")
+    result, _, h = inversion(scenario, FMUS)
     k = np.arange(0, 4000, 7)
     s = table["time"][k][:, None] + np.linspace(0.0, h, 65)[None]
     tau = result.torque(s.ravel()).reshape(2, *s.shape)
@@ -288,7 +288,7 @@ def test_no_convergence_is_a_named_error_with_the_history():
     scenario = load_scenario("flexarm_end_effector")
     scenario.settings["planner"].update(T=0.2, t0=1.9)
     with pytest.raises(ConvergenceError, match="did not converge.*update history") as err:
-        inversion(scenario, "fmus")
+        inversion(scenario, FMUS)
     h = err.value.history
     print(f"T = 0.2 s: {len(h)} iterations, last update {h[-1]:.2e}, ratio {h[-1] / h[-2]:.3f}")
     assert len(h) == 20 and h[-1] > 1e-10

@@ -307,6 +307,13 @@ def test_jumps_between_table_samples_are_refused_by_the_scenario_planner():
         plan_scenario(scenario)
 
 
+def test_misspelt_planner_key_is_named(tmp_path):
+    from cosim.errors import ScenarioError
+
+    with pytest.raises(ScenarioError, match="tolerence"):
+        run_scenario("flexarm_end_effector", results=tmp_path, overrides={"planner.tolerence": 1e-9})
+
+
 def test_tip_output_cannot_be_integrated_forward(arm, path):
     with pytest.raises(PlannerError, match="outside the open left half plane"):
         integrate_causal(arm, path, (0.0, 4.0), 4000)

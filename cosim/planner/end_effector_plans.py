@@ -90,3 +90,7 @@ def plan(scenario, fmu_dir):
     cols.update({f"y_d[{i + 1}]": y[i] for i in range(n_j)})
     cols.update({f"delta_d[{j + 1}]": e["delta"][j] for j in range(result.arm.n_f)})
     return structured(cols)
+
+
+plan.options = ("plant", "controller", "outputs", "motors", "motor_velocities", "joints", "y0", "y1", "T", "t0", "P",
+                "window", "oversampling", "tolerance", "max_iterations", "cut", "path")  # the [planner] keys it reads

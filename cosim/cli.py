@@ -154,7 +154,8 @@ def _table_fmu(args):
     return 0
 
 
-REPORTS = ["cosim.reports.elastic_joint:main", "cosim.reports.flexible:table", "cosim.analysis.hybrid_report:report"]
+REPORTS = ["cosim.reports.elastic_joint:main", "cosim.reports.flexible:table", "cosim.analysis.hybrid_report:report",
+           "cosim.reports.flexarm:report"]
 
 
 def _report(args):

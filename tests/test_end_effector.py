@@ -7,11 +7,12 @@ import pytest
 from scipy.integrate import solve_bvp
 
 from cosim.errors import ConvergenceError, PlannerError
+from cosim.fmus import FMUS, fmu_path
 from cosim.planner.end_effector import OutputPath, integrate_causal, invert_periodic
 from cosim.planner.end_effector_plans import inversion
 from cosim.planner.flexible_arm import load_flexible_arm
 from cosim.planner.flexible_link import fmu_parameters, parameter_array
-from cosim.runner import FMUS, fmu_path, plan_scenario, run_scenario
+from cosim.runner import plan_scenario, run_scenario
 from cosim.scenario import load_scenario
 from cosim.traces.io import read_csv
 

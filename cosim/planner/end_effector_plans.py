@@ -18,6 +18,7 @@ import numpy as np
 from fmpy import read_model_description
 
 from cosim.errors import PlannerError
+from cosim.fmus import fmu_path
 from cosim.planner import end_effector as ee
 from cosim.planner.flexible_arm import load_flexible_arm
 from cosim.planner.flexible_link import sample_mean, structured
@@ -44,8 +45,6 @@ def _list(cfg, key):
 
 def inversion(scenario, fmu_dir):
     """(Inversion, path, table step) of the scenario's ``[planner]``."""
-    from cosim.runner import fmu_path
-
     cfg = scenario["planner"]
     kind = cfg.get("path", "end_effector")
     if kind not in PATHS:

@@ -15,7 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim.runner import FMUS, RESULTS, fmu_path
+from cosim.fmus import FMUS, fmu_path
+from cosim.runner import RESULTS
 from cosim.traces.io import atomic_path, read_csv
 
 __all__ = ["SCENARIO", "ISSUE_PERCENT", "plots", "report", "forearm_shapes"]

@@ -1,7 +1,6 @@
 """SSP export and import: schema-valid SSDs, libcosim runs them like our master's Jacobi, and
 ``cosim run FILE.ssp`` gives the scenario's own trace bit for bit."""
 
-import copy
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
@@ -31,24 +30,11 @@ MULTI_RATE = [n for n in SCENARIOS
 ROUND_TRIP = ["ej1_tracking", "fl1_rest_to_rest", "kb_step_pd", "kb_inverse_open_loop"]
 
 
-def _single_rate(name):
-    """The scenario with every component at the base rate (libcosim and our master exchange a
-    slower component's outputs differently: libcosim at the end of its own step)."""
-    scenario = load_scenario(name)
-    settings = copy.deepcopy(scenario.settings)
-    for comp in settings["components"].values():
-        comp["every"] = 1
-    return Scenario(f"{name}_single_rate", scenario.path, settings)
-
-
 @pytest.fixture(scope="module")
 def exported(tmp_path_factory):
-    """Every shipped scenario exported once (the multi-rate ones also at a single rate)."""
+    """Every shipped scenario exported once."""
     folder = tmp_path_factory.mktemp("ssp")
-    out = {name: export_ssp(name, folder / f"{name}.ssp") for name in SCENARIOS}
-    out.update({f"{n}_single_rate": export_ssp(_single_rate(n), folder / f"{n}_single_rate.ssp")
-                for n in MULTI_RATE})
-    return out
+    return {name: export_ssp(name, folder / f"{name}.ssp") for name in SCENARIOS}
 
 
 @pytest.fixture(scope="module")
@@ -111,10 +97,9 @@ def test_libcosim_runs_the_exported_ssp_like_our_jacobi_master(exported, name):
     master's Jacobi run, within 1e-9 of each compared signal's range after every step.
 
     libcosim keeps time in whole nanoseconds and truncates the step (2/3000 s -> 666666 ns), so
-    the master runs at that step too. Multi-rate scenarios are compared at a single rate here:
-    libcosim hands a slower component's outputs on at the end of its own step, our master one
-    base step after it stepped (see the next test)."""
-    key = f"{name}_single_rate" if name in MULTI_RATE else name
+    the master runs at that step too. In both, a slower component's outputs are handed on when
+    its own step ends (multi-rate scenarios as they are)."""
+    key = name
     scenario = load_scenario(name)
     h = int(float(scenario["simulation"]["step"]) * 1e9) * 1e-9
     steps = round(scenario["simulation"]["stop"] / h)
@@ -134,8 +119,8 @@ def test_libcosim_multi_rate_is_the_lcm_exchange_rule(exported, tmp_path, name):
     """The multi-rate SSPs as they are: libcosim steps the controller every 10 base steps (from
     the StepSizeHint) and passes values on a connection only at multiples of the lcm of both
     ends' rates, a slower component's outputs showing when its step ends. The same rule written
-    out on fmpy (tests/libcosim_run.py) gives libcosim's trace to 1e-9 of range; our master's
-    Jacobi differs from both (it hands the controller's output on one base step after it stepped)."""
+    out on fmpy (tests/libcosim_run.py) gives libcosim's trace to 1e-9 of range, and so does our
+    master's Jacobi, whose slower components publish their outputs when their step ends."""
     scenario = load_scenario(name)
     h = int(float(scenario["simulation"]["step"]) * 1e9) * 1e-9
     steps = round(scenario["simulation"]["stop"] / h)
@@ -146,7 +131,7 @@ def test_libcosim_multi_rate_is_the_lcm_exchange_rule(exported, tmp_path, name):
     for i, sig in enumerate(signals):
         span = np.ptp(values[:, i])
         assert np.max(np.abs(values[:, i] - rule[:, i])) <= 1e-9 * span, sig
-    assert np.max(np.abs(values[:, -1] - ours[signals[-1]][1:])) > 1e-3 * np.ptp(values[:, -1])
+        assert np.max(np.abs(ours[sig][1:] - rule[:, i])) <= 1e-9 * span, sig
 
 
 def test_libcosim_applies_parameters_but_not_start_values_of_states(tmp_path):

@@ -149,9 +149,17 @@ def _propagate(system, ports, t):
 
 def _step(system, ports, k, t, t_next, grid_end, algorithm, fixed):
     """One base step from t; the tables already hold their values at t (set for the row at t).
-    ``fixed``: per component, its constant step for an FMU that needs one (else None)."""
+    ``fixed``: per component, its constant step for an FMU that needs one (else None).
+
+    Gauss-Seidel: a component's outputs are read right after its step, so those after it in the
+    order (and the row at t_next) see them. Jacobi: every input comes from outputs published at
+    or before t, and a component's outputs are published when its own step ends: at t_next for
+    every = 1, at t + every * h for a slower one (its outputs are those of that time, so nobody
+    sees them earlier; the rows in between show its previous outputs). This is the rule of
+    libcosim's fixed-step algorithm too."""
     due = [n for n in system.order if k % system.components[n].every == 0]
-    staged = {n: (ports[n].gather(), ports[n].gather_strings()) for n in due} if algorithm == "jacobi" else None
+    jacobi = algorithm == "jacobi"
+    staged = {n: (ports[n].gather(), ports[n].gather_strings()) for n in due} if jacobi else None
     stop = None
     for name in due:
         port = ports[name]
@@ -163,7 +171,12 @@ def _step(system, ports, k, t, t_next, grid_end, algorithm, fixed):
             if not getattr(exc, "step_completed", False):
                 raise
             stop = exc  # the FMU reached t + h and asks to terminate: finish the step, then stop
-        port.pull()
+        if not jacobi:
+            port.pull()
+    if jacobi:
+        for name in system.order:  # publish the outputs of every step that ends at t_next
+            if (k + 1) % system.components[name].every == 0 or t_next >= grid_end or stop is not None:
+                ports[name].pull()
     return stop
 
 

@@ -63,7 +63,9 @@ def _instantiate(cls, path, tmp_path, log):
     return fmu, md, callbacks
 
 
-def test_diverging_state_returns_fmi2error_with_message(tmp_path):
+def test_diverging_state_discards_the_step_at_the_last_successful_time(tmp_path):
+    """x' = x^2, x(0) = 1 has x = 1 / (1 - t): a step across t = 1 cannot be completed."""
+    from fmpy.fmi2 import fmi2LastSuccessfulTime
     (path,) = build(["CompilerTests.BlowUp"], out_dir=tmp_path, roots=[TEST_LIBRARY])
     log = _Log()
     fmu, md, _cb = _instantiate(FMU2Slave, path, tmp_path, log)
@@ -73,10 +75,39 @@ def test_diverging_state_returns_fmi2error_with_message(tmp_path):
     fmu.doStep(0.0, 0.5)  # x(0.5) = 2: fine
     with pytest.raises(FMICallException) as info:
         fmu.doStep(0.5, 1.0)  # x escapes to infinity at t = 1
-    assert info.value.status == 3  # fmi2Error
+    assert info.value.status == 2  # fmi2Discard: only a part of the step was computed
+    assert 0.99 < fmu.getRealStatus(fmi2LastSuccessfulTime) < 1.01
     text = " ".join(m for _, m in log.messages)
     assert "inst: " in text and ("NaN or Inf" in text or "step size underflow" in text)
-    assert "t = 0.99" in text or "t = 1" in text
+    assert "fmi2LastSuccessfulTime" in text
+    fmu.freeInstance()
+
+
+def test_step_failing_mid_step_keeps_states_of_the_last_successful_time(tmp_path):
+    """x' = -1, y = sqrt(x), x(0) = 1: every model evaluation after t = 1 is NaN."""
+    from fmpy.fmi2 import fmi2LastSuccessfulTime, fmi2Terminated
+    (path,) = build(["CompilerTests.DomainEnd"], out_dir=tmp_path, roots=[TEST_LIBRARY])
+    log = _Log()
+    fmu, md, _cb = _instantiate(FMU2Slave, path, tmp_path, log)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    fmu.doStep(0.0, 0.75)
+    with pytest.raises(FMICallException) as info:
+        fmu.doStep(0.75, 0.5)
+    assert info.value.status == 2  # fmi2Discard
+    t_last = fmu.getRealStatus(fmi2LastSuccessfulTime)
+    assert 0.75 <= t_last <= 1.0
+    assert fmu.getBooleanStatus(fmi2Terminated) is False or fmu.getBooleanStatus(fmi2Terminated) == 0
+    x, y, dx = fmu.getReal([vr["x"], vr["y"], vr["der(x)"]])
+    # Dormand-Prince integrates x' = -1 exactly: x = 1 - t_last up to rounding of the steps
+    assert x == pytest.approx(1.0 - t_last, abs=1e-12)
+    assert y == pytest.approx(np.sqrt(max(x, 0.0)), abs=1e-12) and dx == -1.0
+    assert "stopped at t = " in " ".join(m for _, m in log.messages)
+    with pytest.raises(FMICallException):
+        fmu.doStep(t_last, 0.1)  # no fmi2DoStep from "step failed"
+    fmu.freeInstance()
 
 
 def test_directional_derivatives_match_finite_differences(library_fmus, tmp_path):

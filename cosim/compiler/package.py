@@ -22,7 +22,7 @@ from cosim.compiler.frontend import flatten_class
 from cosim.compiler.model_description import model_description_xml
 from cosim.errors import BuildError
 
-__all__ = ["build_embedded", "C_DIR", "CFLAGS"]
+__all__ = ["build_embedded", "source_files", "C_DIR", "CFLAGS"]
 
 C_DIR = Path(__file__).resolve().parent / "c"
 CFLAGS = ["-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-std=c99", "-Wall", "-Wno-unused-variable",
@@ -38,10 +38,18 @@ def _guid(flat, generated_c):
     return "{" + str(uuid.UUID(digest.hexdigest()[:32])) + "}"
 
 
+WRAPPER_SOURCES = sorted(p.name for p in C_DIR.glob("*.c"))
+
+
+def source_files():
+    """The C files of every FMU, in compile order: the generic wrapper, then the model's."""
+    return WRAPPER_SOURCES + ["model_funcs.c"]
+
+
 def _compile(sources_dir, binary):
     binary.parent.mkdir(parents=True, exist_ok=True)
-    cmd = ["gcc", *CFLAGS, f"-I{sources_dir}", str(sources_dir / "fmi2_wrapper.c"),
-           str(sources_dir / "model_funcs.c"), "-o", str(binary), "-lm"]
+    cmd = ["gcc", *CFLAGS, f"-I{sources_dir}", *(str(sources_dir / name) for name in source_files()),
+           "-o", str(binary), "-lm"]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
         raise BuildError(f"gcc failed ({' '.join(cmd)}):\n{proc.stderr[-4000:]}")
@@ -93,13 +101,14 @@ def build_embedded(class_name, out_dir, tree):
         sources.mkdir(parents=True)
         guid = _guid(flat, write_functions(flat, explicit, sources).read_text())
         write_config(flat, explicit, guid, sources)
-        shutil.copy(C_DIR / "fmi2_wrapper.c", sources)
+        for name in WRAPPER_SOURCES + sorted(p.name for p in C_DIR.glob("*.h")):
+            shutil.copy(C_DIR / name, sources)
         for header in (C_DIR / "include").glob("*.h"):
             shutil.copy(header, sources)
         _compile(sources, staging / "binaries" / "linux64" / f"{mid}.so")
         ode = ca.Function("ode_split", [explicit.t, explicit.x, explicit.u, explicit.p, explicit.pc,
                                         explicit.wg], [explicit.dx, explicit.w])
-        xml = model_description_xml(flat, ode, guid, ["fmi2_wrapper.c", "model_funcs.c"])
+        xml = model_description_xml(flat, ode, guid, source_files())
         (staging / "modelDescription.xml").write_text(xml)
         (staging / "documentation").mkdir()
         (staging / "documentation" / "index.html").write_text(_documentation(flat))

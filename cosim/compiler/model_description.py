@@ -8,10 +8,27 @@ import casadi as ca
 
 from cosim import __version__
 
-__all__ = ["model_description_xml", "DISPLAY_UNITS"]
+__all__ = ["model_description_xml", "DISPLAY_UNITS", "CAPABILITIES", "ME_CAPABILITIES", "CS_CAPABILITIES"]
 
 # display units the library uses: unit -> (display unit, factor) with display = factor * value
 DISPLAY_UNITS = {"rad": ("deg", 180.0 / math.pi), "rad/s": ("deg/s", 180.0 / math.pi)}
+
+# capability flags: each one states what the wrapper (cosim/compiler/c) does
+CAPABILITIES = {
+    "canNotUseMemoryManagementFunctions": "true",  # malloc/free, never the importer's callbacks
+    "canGetAndSetFMUstate": "true",                 # fmu_state.c
+    "canSerializeFMUstate": "true",
+    "providesDirectionalDerivative": "true",        # m_fwd, forward-mode AD
+    "canBeInstantiatedOnlyOncePerProcess": "false",  # no global state
+    "needsExecutionTool": "false",
+}
+ME_CAPABILITIES = {"completedIntegratorStepNotNeeded": "true"}  # no events, nothing to do there
+CS_CAPABILITIES = {
+    "canHandleVariableCommunicationStepSize": "true",
+    "canInterpolateInputs": "true",        # fmi2SetRealInputDerivatives, order 1
+    "maxOutputDerivativeOrder": "0",
+    "canRunAsynchronuously": "false",      # fmi2DoStep never returns fmi2Pending (spelling of FMI 2.0)
+}
 
 _CAUSALITY = {
     "state": ("local", "continuous", "exact"),
@@ -174,11 +191,8 @@ def model_description_xml(flat, ode, guid, source_files):
         "description": flat.description, "generationTool": f"FlexArm CoSim {__version__} (pymoca + CasADi)",
         "generationDateAndTime": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
         "variableNamingConvention": "structured", "numberOfEventIndicators": "0"})
-    caps = {"modelIdentifier": mid, "canNotUseMemoryManagementFunctions": "true",
-            "providesDirectionalDerivative": "true"}
-    me = ET.SubElement(root, "ModelExchange", caps)
-    cs = ET.SubElement(root, "CoSimulation", dict(caps, canHandleVariableCommunicationStepSize="true",
-                                                  canInterpolateInputs="true", maxOutputDerivativeOrder="0"))
+    me = ET.SubElement(root, "ModelExchange", {"modelIdentifier": mid, **CAPABILITIES, **ME_CAPABILITIES})
+    cs = ET.SubElement(root, "CoSimulation", {"modelIdentifier": mid, **CAPABILITIES, **CS_CAPABILITIES})
     for parent in (me, cs):
         files = ET.SubElement(parent, "SourceFiles")
         for name in source_files:
@@ -187,7 +201,9 @@ def model_description_xml(flat, ode, guid, source_files):
     if units is not None:
         root.append(units)
     cats = ET.SubElement(root, "LogCategories")
-    ET.SubElement(cats, "Category", name="logStatusError", description="errors")
+    ET.SubElement(cats, "Category", name="logStatusError", description="errors: the call failed or was not allowed")
+    ET.SubElement(cats, "Category", name="logStatusDiscard",
+                  description="a step or evaluation that could not be completed (fmi2Discard)")
     names = {"StartTime": "startTime", "StopTime": "stopTime", "Tolerance": "tolerance", "Interval": "stepSize"}
     experiment = {names[k]: _fmt(v) for k, v in flat.experiment.items() if k in names}
     if experiment:

@@ -61,7 +61,16 @@ def _documentation(flat):
             f"<h1>{flat.class_name}</h1><p>{html.escape(flat.description)}</p>{info}"
             "<h2>Solver</h2><p>Co-Simulation: Dormand-Prince 5(4) with step-size control, relative "
             "and absolute tolerance from fmi2SetupExperiment (default 1e-8); inputs held over each "
-            "communication step unless input derivatives are set.</p></body></html>")
+            "communication step unless input derivatives are set (fmi2SetRealInputDerivatives, order 1, "
+            "after fmi2SetReal of the input); the extrapolation never overwrites the inputs. A step that "
+            "cannot be completed returns fmi2Discard with the states and outputs of the last accepted "
+            "integrator step, whose time fmi2GetRealStatus(fmi2LastSuccessfulTime) reports.</p>"
+            "<h2>Calling sequence</h2><p>Every function checks the state of the FMI 2.0 state machine and "
+            "the interface type; a forbidden call, a wrong array length, an unknown value reference or a "
+            "NULL pointer returns fmi2Error with a log message and puts the instance in the error state, "
+            "where only fmi2SetDebugLogging, fmi2Reset, fmi2FreeInstance and the FMU-state functions that "
+            "roll back are accepted. FMU states can be saved, restored and serialized (same binary only)."
+            "</p></body></html>")
 
 
 def _zip(staging, target):

@@ -70,13 +70,13 @@ int integrate(Inst *c, double t_end) {
         int last = 0;
         if (t + h >= t_end || t + 1.0001 * h >= t_end) { h = t_end - t; last = 1; }
         double err = dp_trial(c, t, h);
-        if (err < 0 || !isfinite(err)) {
-            last_rc = err < 0 ? (int)(-err) : 1;
+        if (err < 0) { /* a model evaluation failed: retry shorter */
+            last_rc = (int)(-err);
             h *= 0.25; c->v.n_rejected++;
             if (h < 1e-14 * fmax(1.0, fabs(t))) return stop(c, t, eval_error(last_rc), t + 4.0 * h);
             continue;
         }
-        double fac = err > 0 ? 0.9 * pow(err, -0.2) : 5.0;
+        double fac = err > 0 ? 0.9 * pow(err, -0.2) : 5.0; /* err = inf or NaN: fac = 0.2, rejected */
         fac = fmin(5.0, fmax(0.2, fac));
         if (err <= 1.0) {
             memcpy(c->v.r + OFF_X, c->x5, NX * sizeof(double));

@@ -70,6 +70,9 @@ typedef enum { FMI2_CALLS(FMI2_ENUM) F_COUNT } Call;
 #undef FMI2_ENUM
 
 /* 1 if the call f is allowed for c now; else logs, enters the error state, returns 0 */
+#if defined(__GNUC__) && !defined(_WIN32)
+__attribute__((visibility("hidden")))
+#endif
 int allowed(Inst *c, Call f);
 
 #define BEGIN(F) \

@@ -73,6 +73,12 @@ typedef struct {
     char reason[256];        /* why the last integration stopped early */
 } Inst;
 
+/* the wrapper's internal functions stay inside the binary whoever builds it (fmpy's CMake
+ * build exports every symbol by default) */
+#if defined(__GNUC__) && !defined(_WIN32)
+#pragma GCC visibility push(hidden)
+#endif
+
 /* model_eval.c */
 void log_msg(Inst *c, fmi2Status st, const char *cat, const char *fmt, ...);
 fmi2Status fail(Inst *c, const char *fmt, ...);
@@ -99,5 +105,9 @@ fmi2Status state_set(Inst *c, fmi2FMUstate s);
 size_t state_size(void);
 void state_serialize(fmi2FMUstate s, fmi2Byte *bytes);
 fmi2Status state_deserialize(Inst *c, const fmi2Byte *bytes, size_t n, fmi2FMUstate *s);
+
+#if defined(__GNUC__) && !defined(_WIN32)
+#pragma GCC visibility pop
+#endif
 
 #endif

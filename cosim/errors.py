@@ -26,6 +26,7 @@ __all__ = [
     "ConvergenceError",
     "AnalysisError",
     "ExchangeError",
+    "InitializationWarning",
 ]
 
 
@@ -172,3 +173,11 @@ class AnalysisError(StructureError):
 
 class ExchangeError(CosimError):
     """An SSP file or a table FMU cannot be written or read (file, element or attribute named)."""
+
+
+class InitializationWarning(UserWarning):
+    """A state's start value is used as its initial condition without ``fixed = true``.
+
+    Modelica leaves such a start value free (a guess), so other tools may report the
+    initialization as underdetermined; the embedded compiler uses it, and says so.
+    """

@@ -66,7 +66,9 @@ def _instantiate(cls, path, tmp_path, log):
 def test_diverging_state_discards_the_step_at_the_last_successful_time(tmp_path):
     """x' = x^2, x(0) = 1 has x = 1 / (1 - t): a step across t = 1 cannot be completed."""
     from fmpy.fmi2 import fmi2LastSuccessfulTime
-    (path,) = build(["CompilerTests.BlowUp"], out_dir=tmp_path, roots=[TEST_LIBRARY])
+    from cosim.errors import InitializationWarning
+    with pytest.warns(InitializationWarning, match="CompilerTests.BlowUp: state x without fixed = true"):
+        (path,) = build(["CompilerTests.BlowUp"], out_dir=tmp_path, roots=[TEST_LIBRARY])
     log = _Log()
     fmu, md, _cb = _instantiate(FMU2Slave, path, tmp_path, log)
     fmu.setupExperiment(startTime=0.0)
@@ -108,6 +110,37 @@ def test_step_failing_mid_step_keeps_states_of_the_last_successful_time(tmp_path
     with pytest.raises(FMICallException):
         fmu.doStep(t_last, 0.1)  # no fmi2DoStep from "step failed"
     fmu.freeInstance()
+
+
+def test_assert_becomes_fmi2error_with_its_message(tmp_path):
+    """assert(x > 0.5) with x = 1 - t: CS stops at t = 0.5 with fmi2Error; ME refuses x = 0.4."""
+    from fmpy.fmi2 import fmi2LastSuccessfulTime
+    (path,) = build(["CompilerTests.AssertFloor"], out_dir=tmp_path, roots=[TEST_LIBRARY])
+    log = _Log()
+    fmu, md, _cb = _instantiate(FMU2Slave, path, tmp_path, log)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    fmu.doStep(0.0, 0.4)
+    with pytest.raises(FMICallException) as info:
+        fmu.doStep(0.4, 0.2)
+    assert info.value.status == 3  # fmi2Error: an assert is an error, not a shorter step
+    text = " ".join(m for _, m in log.messages)
+    assert "assert failed: x fell to 0.5: the model is valid for x > 0.5 only" in text
+    fmu.freeInstance()
+    log = _Log()
+    me, md, _cb = _instantiate(FMU2Model, path, tmp_path / "me", log)
+    me.setupExperiment(startTime=0.0)
+    me.enterInitializationMode()
+    me.exitInitializationMode()
+    me.enterContinuousTimeMode()
+    x = np.array([0.4])
+    me.setContinuousStates(x.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), 1)
+    with pytest.raises(FMICallException) as info:
+        me.getDerivatives(x.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), 1)
+    assert info.value.status == 3 and "x fell to 0.5" in " ".join(m for _, m in log.messages)
+    me.freeInstance()
 
 
 def test_directional_derivatives_match_finite_differences(library_fmus, tmp_path):

@@ -17,6 +17,11 @@ def test_library_builds_both_first_models(library_fmus):
         assert path.name == name.replace(".", "_") + ".fmu"
 
 
+def test_every_library_state_has_fixed_start(library_warnings):
+    # the compiler warns for each state whose start value lacks fixed = true (frontend)
+    assert library_warnings == []
+
+
 def test_validate_fmu_reports_no_problem(library_fmus, test_fmus):
     for path in list(library_fmus.values()) + list(test_fmus.values()):
         assert validate_fmu(str(path)) == [], path.name

@@ -9,9 +9,9 @@ the committed file equals :func:`controller_source`).
 
 Sampled use: see :func:`_hold_aware` (parameter h_hold).
 
-Singularity: tau and der(z2) are multiplied by ``guard = 1/(if det_Q^2 >= detQ_min^2 then 1
-else 0)``; at a point where |det Q| < detQ_min (Q = the step-1 matrix whose inverse is beta) the
-outputs are Inf or NaN and the FMU returns fmi2Error with a logged message.
+Singularity: ``assert(det_Q^2 >= detQ_min^2, ...)``; at a point where |det Q| < detQ_min (Q = the
+step-1 matrix whose inverse is beta) the control law is not defined, and the FMU returns fmi2Error
+with the assert's message.
 """
 
 from pathlib import Path
@@ -119,16 +119,15 @@ block HybridPlanarLinearizing "Dynamic linearizing and decoupling controller of 
   output Real tau[2] "motor torques";
   output Real det_Q "det Q(x) (beta = Q^-1)";
   output Real e[2] "y_d - y (y_d as input, at t + h_hold)";
-  Real z[2](each start = 0) "dynamic extension: z1 = w1, z2 = z1'";
-  Real tau_raw[2] "torques before the singularity guard";
+  Real z[2](each start = 0, each fixed = true) "dynamic extension: z1 = w1, z2 = z1'";
+  Real tau_raw[2] "torques of the control law";
   Real dz2 "z2' = wbar1";
-  Real guard "1 when regular, Inf when |det Q| < detQ_min";
   Real t[{count}] "intermediate values of the generated law";
 equation
-  guard = 1/(if det_Q*det_Q >= detQ_min*detQ_min then 1 else 0);
-  tau = tau_raw*guard;
+  assert(det_Q*det_Q >= detQ_min*detQ_min, "singular point of the linearizing control law: |det Q(x)| < detQ_min");
+  tau = tau_raw;
   der(z[1]) = z[2];
-  der(z[2]) = dz2*guard;
+  der(z[2]) = dz2;
 '''
 
 FOOTER = '''  annotation(

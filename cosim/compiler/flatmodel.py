@@ -69,6 +69,7 @@ class FlatModel:
     pc_values: ca.SX
     x_start: ca.SX
     x_start_calculated: list = field(default_factory=list)
+    asserts: list = field(default_factory=list)  # (index in algebraics, message) of each assert
 
     @property
     def model_identifier(self):

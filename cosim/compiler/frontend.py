@@ -11,6 +11,7 @@ Mends (each covered by a test):
 """
 
 import math
+import warnings
 
 import casadi as ca
 import numpy as np
@@ -21,7 +22,7 @@ from pymoca.tree import ModelicaError, flatten
 from cosim.compiler.flatmodel import FlatModel, Variable
 from cosim.compiler.diagnostics import undeclared_name_error, unknown_function_error
 from cosim.compiler.library import find_class, function_names, source_places
-from cosim.errors import UnknownClassError, UnsupportedConstructError
+from cosim.errors import InitializationWarning, UnknownClassError, UnsupportedConstructError
 
 __all__ = ["flatten_class"]
 
@@ -134,9 +135,39 @@ def _restore_declarations(tree, cls, class_name, flat_cls):
             sym.comment = decl.comment
 
 
+ASSERT_PREFIX = "_assert_"
+
+
+def _lift_asserts(flat_cls, class_name):
+    """Replace each ``assert(condition, message)`` by ``_assert_k = if condition then 1 else 0``.
+
+    The indicator ``_assert_k`` is an algebraic variable like any other; the FMU checks it at
+    every evaluation and fails with the message where it is 0. Returns the messages.
+    """
+    messages, kept = [], []
+    for eq in flat_cls.equations:
+        if type(eq).__name__ != "Function" or eq.name != "assert":
+            kept.append(eq)
+            continue
+        args = eq.arguments
+        msg = args[1] if len(args) == 2 else None
+        if not (isinstance(msg, ast.Primary) and isinstance(msg.value, str)):
+            raise UnsupportedConstructError(
+                f"{class_name}: unsupported construct: assert needs exactly a condition and a literal message")
+        name = f"{ASSERT_PREFIX}{len(messages) + 1}"
+        flat_cls.symbols[name] = ast.Symbol(name=name, type=ast.ComponentRef(name="Real"),
+                                            comment=f"assert: {msg.value}", order=len(flat_cls.symbols))
+        kept.append(ast.Equation(left=ast.ComponentRef(name=name), right=ast.IfExpression(
+            conditions=[args[0]], expressions=[ast.Primary(value=1.0), ast.Primary(value=0.0)])))
+        messages.append(msg.value)
+    flat_cls.equations = kept
+    return messages
+
+
 def _generate(tree, class_name):
     flat = flatten(tree, ast.ComponentRef.from_string(class_name))
     _reject_unsupported(flat, class_name)
+    _lift_asserts(flat.classes[class_name], class_name)
     _restore_declarations(tree, find_class(tree, class_name), class_name, flat.classes[class_name])
     gen = _Generator(flat, class_name, pm_gen._merge_default_options(None))
     original = _safe_function_names()
@@ -188,7 +219,7 @@ def _reject_unsupported(flat, class_name):
                 f"{class_name}: unsupported construct: when-equation (events are not supported)")
     if cls.initial_equations:
         raise UnsupportedConstructError(
-            f"{class_name}: unsupported construct: initial equations (give start values instead)")
+            f"{class_name}: unsupported construct: initial equations (give start values with fixed = true instead)")
     if cls.statements or cls.initial_statements:
         raise UnsupportedConstructError(
             f"{class_name}: unsupported construct: algorithm section (write equations)")
@@ -289,7 +320,18 @@ def _split_parameters(model):
     return independent, dependent, structural
 
 
+def _warn_unfixed_states(class_name, model):
+    """Each state needs fixed = true for its start value to be an initial condition in Modelica."""
+    loose = [v.symbol.name() for v in model.states if not _number(v.fixed)]
+    if loose:
+        warnings.warn(f"{class_name}: state{'s' if len(loose) > 1 else ''} {', '.join(loose)} without "
+                      "fixed = true: the start value is used as the initial condition, but Modelica leaves it "
+                      "free (other tools report the initialization as underdetermined)",
+                      InitializationWarning, stacklevel=3)
+
+
 def _build(class_name, cls, model, comments):
+    _warn_unfixed_states(class_name, model)
     independent, dependent, structural = _split_parameters(model)
     outputs = {name.split("[")[0] for name in model.outputs}
     mx = {
@@ -342,6 +384,8 @@ def _build(class_name, cls, model, comments):
         t=sx["t"], x=sx["x"], dx=sx["dx"], w=sx["w"], u=sx["u"], p=sx["p"], pc=sx["pc"],
         residuals=residuals, pc_values=pc_values, x_start=x_start,
         x_start_calculated=calculated_starts,
+        asserts=[(i, comments[v.symbol.name()][len("assert: "):]) for i, v in enumerate(model.alg_states)
+                 if v.symbol.name().startswith(ASSERT_PREFIX)],
     )
     _fix_derivative_units(flat)
     return flat

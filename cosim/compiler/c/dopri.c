@@ -5,6 +5,9 @@
  * held over a communication step, or extrapolated linearly with the derivatives given through
  * fmi2SetRealInputDerivatives (order 1); the extrapolation never writes into the inputs.
  *
+ * A model evaluation that fails at a trial point (an assert among them) shortens the step, so
+ * the integration stops at the boundary of the assert's region, then fails with its message.
+ *
  * The states are overwritten only by an accepted step, so when the integration stops early
  * the instance holds the states of the last accepted step and c->v.t is its time.
  */
@@ -54,11 +57,11 @@ static double dp_trial(Inst *c, double t, double h) {
     return NX > 0 ? sqrt(err / NX) : 0.0;
 }
 
-/* stop early at t: the states are those accepted at t */
-static int stop(Inst *c, double t, const char *why, double t_fail) {
-    snprintf(c->reason, sizeof c->reason, "%s at t = %.17g", why, t_fail);
+/* stop early at t: the states are those accepted at t; returns the code of integrate() */
+static int stop(Inst *c, double t, const char *why, double t_fail, int code) {
+    snprintf(c->reason, sizeof c->reason, "%s%s at t = %.17g", code == 2 ? "assert failed: " : "", why, t_fail);
     c->v.t = t;
-    return 1;
+    return code;
 }
 
 int integrate(Inst *c, double t_end) {
@@ -73,7 +76,8 @@ int integrate(Inst *c, double t_end) {
         if (err < 0) { /* a model evaluation failed: retry shorter */
             last_rc = (int)(-err);
             h *= 0.25; c->v.n_rejected++;
-            if (h < 1e-14 * fmax(1.0, fabs(t))) return stop(c, t, eval_error(last_rc), t + 4.0 * h);
+            if (h < 1e-14 * fmax(1.0, fabs(t)))
+                return stop(c, t, eval_error(c, last_rc), t + 4.0 * h, last_rc == EVAL_ASSERT ? 2 : 1);
             continue;
         }
         double fac = err > 0 ? 0.9 * pow(err, -0.2) : 5.0; /* err = inf or NaN: fac = 0.2, rejected */
@@ -87,8 +91,8 @@ int integrate(Inst *c, double t_end) {
             c->v.n_rejected++;
         }
         h *= fac;
-        if (h < 1e-14 * fmax(1.0, fabs(t))) return stop(c, t, "step size underflow", t);
-        if (++n > MAX_SUBSTEPS) return stop(c, t, "too many integrator steps", t);
+        if (h < 1e-14 * fmax(1.0, fabs(t))) return stop(c, t, "step size underflow", t, 1);
+        if (++n > MAX_SUBSTEPS) return stop(c, t, "too many integrator steps", t, 1);
     }
     c->v.t = t_end;
     return 0;

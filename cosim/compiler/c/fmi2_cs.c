@@ -62,7 +62,13 @@ fmi2Status fmi2DoStep(fmi2Component cc, fmi2Real t, fmi2Real h, fmi2Boolean noSe
     if (!isfinite(t) || fabs(t - c->v.t) > 1e-9 * fmax(1.0, fabs(t)))
         return fail(c, "fmi2DoStep from t = %.17g but the FMU is at t = %.17g", t, c->v.t);
     c->v.t = t;
-    if (integrate(c, t + h)) return step_failed(c, t, t + h);
+    int rc = integrate(c, t + h);
+    if (rc == 2) {
+        c->v.t_last_ok = c->v.t;
+        return fail(c, "fmi2DoStep from t = %.17g to %.17g: %s; the states are those at t = %.17g", t, t + h,
+                    c->reason, c->v.t);
+    }
+    if (rc) return step_failed(c, t, t + h);
     c->v.dirty = 1;
     if (update(c) != fmi2OK) return fmi2Error;
     c->v.t_last_ok = c->v.t;

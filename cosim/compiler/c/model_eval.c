@@ -62,7 +62,8 @@ const char *state_name(int state) {
     }
 }
 
-/* dx, w <- model(t, x, u); returns 0 on success, 1 on non-finite values, 2 on a failed solve */
+/* dx, w <- model(t, x, u); returns 0 on success, 1 on non-finite values, 2 on a failed solve,
+ * EVAL_ASSERT when an assert of the model is violated (c->assert_failed says which) */
 int eval_ode(Inst *c, double t, const double *x, const double *u, double *dx, double *w) {
     double tt = t;
     c->arg[0] = &tt; c->arg[1] = x; c->arg[2] = u; c->arg[3] = c->v.r + OFF_P; c->arg[4] = c->v.r + OFF_W;
@@ -71,12 +72,15 @@ int eval_ode(Inst *c, double t, const double *x, const double *u, double *dx, do
     int bad;
     for (int i = 0; i < NRES; i++)
         if (!(fabs(c->resid[i]) <= NL_RESIDUAL_TOL)) return 2;
+    for (int k = 0; k < NASSERT; k++)
+        if (!(w[ASSERT_W[k]] > 0.5)) { c->assert_failed = k; return EVAL_ASSERT; }
     if (!all_finite(dx, NX, &bad) || !all_finite(w, NW, &bad)) return 1;
     return 0;
 }
 
 /* what a non-zero eval_ode code means */
-const char *eval_error(int rc) {
+const char *eval_error(const Inst *c, int rc) {
+    if (rc == EVAL_ASSERT) return ASSERT_MESSAGES[c->assert_failed];
     if (rc == 2) return "a nonlinear equation block did not converge";
     if (rc == 1) return "derivatives or outputs are NaN or Inf";
     return "the model evaluation failed";
@@ -94,11 +98,12 @@ const double *inputs_at(Inst *c, double t) {
 fmi2Status update(Inst *c) {
     if (!c->v.dirty) return fmi2OK;
     int rc = eval_ode(c, c->v.t, c->v.r + OFF_X, inputs_at(c, c->v.t), c->v.r + OFF_DX, c->v.r + OFF_W);
+    if (rc == EVAL_ASSERT) return fail(c, "assert failed at t = %.17g: %s", c->v.t, eval_error(c, rc));
     if (rc && c->v.type == fmi2ModelExchange && c->v.state != ST_INIT) {
-        log_msg(c, fmi2Discard, "logStatusDiscard", "%s: %s at t = %g", c->name, eval_error(rc), c->v.t);
+        log_msg(c, fmi2Discard, "logStatusDiscard", "%s: %s at t = %g", c->name, eval_error(c, rc), c->v.t);
         return fmi2Discard;
     }
-    if (rc) return fail(c, "%s at t = %g", eval_error(rc), c->v.t);
+    if (rc) return fail(c, "%s at t = %g", eval_error(c, rc), c->v.t);
     c->v.dirty = 0;
     return fmi2OK;
 }

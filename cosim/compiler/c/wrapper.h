@@ -27,6 +27,7 @@
 #define OFF_PC (2 * NX + NU + NW + NP)
 #define NR (2 * NX + NU + NW + NP + NPC)
 #define PAD(n) ((n) > 0 ? (n) : 1)
+#define EVAL_ASSERT 3        /* eval_ode: an assert of the model is violated */
 
 /* the states of the FMI 2.0 state machines (ME and CS), one bit each; stepInProgress and
  * stepCanceled are never entered (fmi2DoStep never returns fmi2Pending) */
@@ -70,7 +71,8 @@ typedef struct {
     double uu[PAD(NU)];
     double k[7][PAD(NX)];
     double xs[PAD(NX)], x5[PAD(NX)], wtmp[PAD(NW)];
-    char reason[256];        /* why the last integration stopped early */
+    char reason[512];        /* why the last integration stopped early */
+    int assert_failed;       /* index of the violated assert (eval_ode returned EVAL_ASSERT) */
 } Inst;
 
 /* the wrapper's internal functions stay inside the binary whoever builds it (fmpy's CMake
@@ -84,7 +86,7 @@ void log_msg(Inst *c, fmi2Status st, const char *cat, const char *fmt, ...);
 fmi2Status fail(Inst *c, const char *fmt, ...);
 const char *state_name(int state);
 int eval_ode(Inst *c, double t, const double *x, const double *u, double *dx, double *w);
-const char *eval_error(int rc);
+const char *eval_error(const Inst *c, int rc);
 const double *inputs_at(Inst *c, double t);
 fmi2Status update(Inst *c);
 fmi2Status eval_fwd(Inst *c);
@@ -96,7 +98,8 @@ void free_inst(Inst *c);
 void reset_values(Inst *c, int type);
 
 /* dopri.c: integrate from c->v.t to t_end; 0 on success, else c->v.t and the states are those
- * of the last accepted step and c->reason says why */
+ * of the last accepted step and c->reason says why: 1 when the step could not be completed
+ * (fmi2Discard), 2 when the model's assert stops it (fmi2Error) */
 int integrate(Inst *c, double t_end);
 
 /* fmu_state.c */

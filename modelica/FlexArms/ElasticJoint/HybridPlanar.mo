@@ -15,8 +15,8 @@ model HybridPlanar "Two-link planar arm, rigid first joint, elastic second joint
   parameter FlexArms.Units.Inertia A4 = (m1 + mp)*l1*l2 "constant A4 (used by the linearizing feedback)";
   parameter FlexArms.Units.Inertia A5 = (m1 + mp)*l1^2 "constant A5 (used by the linearizing feedback)";
   input FlexArms.Units.Torque tau[2] "torques of motor 1 and motor 2";
-  output FlexArms.Units.Angle q[3](each start = 0) "q1 link 1, q2 motor 2 (w.r.t. link 1), q3 link 2 (w.r.t. link 1)";
-  output FlexArms.Units.AngularVelocity dq[3](each start = 0) "time derivatives of q";
+  output FlexArms.Units.Angle q[3](each start = 0, each fixed = true) "q1 link 1, q2 motor 2 (w.r.t. link 1), q3 link 2 (w.r.t. link 1)";
+  output FlexArms.Units.AngularVelocity dq[3](each start = 0, each fixed = true) "time derivatives of q";
   output FlexArms.Units.Angle y[2] "outputs y = (q1, q3)";
   FlexArms.Units.Inertia B_E[3, 3] "inertia matrix B_E(q)";
   FlexArms.Units.Torque eta_E[3] "Coriolis, centrifugal and elastic terms";

@@ -18,10 +18,10 @@ partial model PartialTwoLinkPlanar "Declarations, kinematics and the rigid-arm t
   parameter FlexArms.Units.Inertia a3 = I2 + m2*d2^2 "inertia constant";
   parameter FlexArms.Units.Angle theta_start[2] = {q_start[1] + g0*((m1*d1 + (m2 + mm2)*l1)*cos(q_start[1]) + m2*d2*cos(q_start[1] + q_start[2]))/K[1], q_start[2] + g0*m2*d2*cos(q_start[1] + q_start[2])/K[2]} "motor angles of the static equilibrium at q_start";
   input FlexArms.Units.Torque tau[2] "motor torques";
-  output FlexArms.Units.Angle q[2](start = q_start) "link angles (q[1] from the horizontal, q[2] relative to link 1)";
-  output FlexArms.Units.Angle theta[2](start = theta_start) "motor angles";
-  output FlexArms.Units.AngularVelocity dq[2](each start = 0) "link angular velocities";
-  output FlexArms.Units.AngularVelocity dtheta[2](each start = 0) "motor angular velocities";
+  output FlexArms.Units.Angle q[2](start = q_start, each fixed = true) "link angles (q[1] from the horizontal, q[2] relative to link 1)";
+  output FlexArms.Units.Angle theta[2](start = theta_start, each fixed = true) "motor angles";
+  output FlexArms.Units.AngularVelocity dq[2](each start = 0, each fixed = true) "link angular velocities";
+  output FlexArms.Units.AngularVelocity dtheta[2](each start = 0, each fixed = true) "motor angular velocities";
   FlexArms.Units.Inertia M[2, 2] "link inertia matrix M(q)";
   FlexArms.Units.Torque c[2] "Coriolis and centrifugal torques c(q, dq)";
   FlexArms.Units.Torque g[2] "gravity torques g(q)";

@@ -15,8 +15,8 @@ model OneLinkAssumedModes "One flexible link, general linear model M q'' + D q' 
   parameter FlexArms.Units.AngularVelocity v_eps = 1e-3 "velocity scale of the smooth Coulomb model Fc tanh(w/v_eps)";
   parameter Real q_start[n + 1] = zeros(n + 1) "initial generalized coordinates";
   input FlexArms.Units.Torque tau "motor torque at the hub";
-  output Real q[n + 1](start = q_start) "generalized coordinates: rigid angle, then modal amplitudes";
-  output Real dq[n + 1](each start = 0) "generalized velocities";
+  output Real q[n + 1](start = q_start, each fixed = true) "generalized coordinates: rigid angle, then modal amplitudes";
+  output Real dq[n + 1](each start = 0, each fixed = true) "generalized velocities";
   output FlexArms.Units.Angle theta_joint "joint (hub) angle";
   output FlexArms.Units.AngularVelocity dtheta_joint "joint (hub) angular velocity";
   output FlexArms.Units.Angle y_tip "tip angle seen from the joint";

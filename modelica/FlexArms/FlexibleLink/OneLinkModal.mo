@@ -12,10 +12,10 @@ model OneLinkModal "One flexible link, pinned frame through the centre of mass: 
   parameter FlexArms.Units.Angle theta_start = 0 "initial angle of the pinned frame";
   parameter Real delta_start[n] = fill(0.0, n) "initial deformation coordinates";
   input FlexArms.Units.Torque tau "motor torque at the hub";
-  output FlexArms.Units.Angle theta(start = theta_start) "angle of the pinned frame (axis through the centre of mass)";
-  output FlexArms.Units.AngularVelocity dtheta(start = 0) "angular velocity of the pinned frame";
-  output Real delta[n](start = delta_start) "deformation coordinates";
-  output Real ddelta[n](each start = 0) "deformation velocities";
+  output FlexArms.Units.Angle theta(start = theta_start, fixed = true) "angle of the pinned frame (axis through the centre of mass)";
+  output FlexArms.Units.AngularVelocity dtheta(start = 0, fixed = true) "angular velocity of the pinned frame";
+  output Real delta[n](start = delta_start, each fixed = true) "deformation coordinates";
+  output Real ddelta[n](each start = 0, each fixed = true) "deformation velocities";
   output FlexArms.Units.Angle theta_joint "joint (motor) angle: theta + sum phi_i'(0) delta_i";
   output FlexArms.Units.AngularVelocity dtheta_joint "joint (motor) angular velocity";
   output FlexArms.Units.Angle y_tip "tip angle seen from the joint, eq. (8)";

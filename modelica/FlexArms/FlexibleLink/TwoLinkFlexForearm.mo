@@ -13,10 +13,10 @@ model TwoLinkFlexForearm "FLEXARM: rigid first link, flexible forearm with two m
   parameter FlexArms.Units.AngularVelocity omega[2] = {2*3.141592653589793*4.716, 2*3.141592653589793*14.395} "forearm eigenfrequencies (4.716, 14.395 Hz)";
   parameter Real zeta[2] = {0.07, 0.03} "modal damping ratios";
   input FlexArms.Units.Torque tau[2] "motor torques at the shoulder and the elbow";
-  output FlexArms.Units.Angle theta[2](each start = 0) "joint angles: link 1, forearm (pinned frame) w.r.t. link 1";
-  output FlexArms.Units.AngularVelocity dtheta[2](each start = 0) "joint angular velocities";
-  output Real delta[2](each start = 0) "forearm deformation coordinates";
-  output Real ddelta[2](each start = 0) "forearm deformation velocities";
+  output FlexArms.Units.Angle theta[2](each start = 0, each fixed = true) "joint angles: link 1, forearm (pinned frame) w.r.t. link 1";
+  output FlexArms.Units.AngularVelocity dtheta[2](each start = 0, each fixed = true) "joint angular velocities";
+  output Real delta[2](each start = 0, each fixed = true) "forearm deformation coordinates";
+  output Real ddelta[2](each start = 0, each fixed = true) "forearm deformation velocities";
   output FlexArms.Units.Angle theta_joint2 "elbow motor angle theta[2] + sum phi_i'(0) delta_i";
   output FlexArms.Units.Angle y_tip "forearm tip angle w.r.t. link 1, eq. (8)";
   Real M[4, 4] "inertia matrix of (theta1, theta2, delta1, delta2)";

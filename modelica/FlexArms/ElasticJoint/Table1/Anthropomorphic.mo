@@ -22,8 +22,8 @@ model Anthropomorphic "Three-link anthropomorphic arm (Table 1, row 7): azimuth,
   parameter FlexArms.Units.RotationalSpringConstant K3 = 200.0 "stiffness of joint 3";
   parameter Real NT3 = 10.0 "transmission ratio of joint 3";
   input FlexArms.Units.Torque tau[3] "motor torques (force for a prismatic joint)";
-  output FlexArms.Units.Angle q[6](each start = 0) "q[1] rotor 1, q[2] azimuth of link 1, q[3] rotor 2 (on link 1), q[4] elevation of link 2, q[5] rotor 3 (on link 2), q[6] link 3 w.r.t. link 2";
-  output FlexArms.Units.AngularVelocity dq[6](each start = 0) "time derivatives of q";
+  output FlexArms.Units.Angle q[6](each start = 0, each fixed = true) "q[1] rotor 1, q[2] azimuth of link 1, q[3] rotor 2 (on link 1), q[4] elevation of link 2, q[5] rotor 3 (on link 2), q[6] link 3 w.r.t. link 2";
+  output FlexArms.Units.AngularVelocity dq[6](each start = 0, each fixed = true) "time derivatives of q";
   output FlexArms.Units.Angle y[3] "link positions (the controlled outputs)";
   Real B_E[6, 6] "inertia matrix B_E(q) of links and rotors";
   Real c_E[6] "centrifugal and Coriolis terms";

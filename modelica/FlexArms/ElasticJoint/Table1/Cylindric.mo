@@ -11,8 +11,8 @@ model Cylindric "Two-link cylindric arm (Table 1, row 2): base rotation about th
   parameter Real K2 = 5000.0 "stiffness of the prismatic joint 2 (N/m)";
   parameter Real NT2 = 100.0 "transmission ratio of the screw of joint 2 (rad/m)";
   input Real tau[2] "motor torques (force for a prismatic joint)";
-  output Real q[4](start = {0, 0, 0, 0.5}) "q[1] rotor 1, q[2] link 1 (rotation about the vertical), q[3] rotor 2 (on link 1, radial axis), q[4] radius of the centre of mass of link 2 (m)";
-  output Real dq[4](each start = 0) "time derivatives of q";
+  output Real q[4](start = {0, 0, 0, 0.5}, each fixed = true) "q[1] rotor 1, q[2] link 1 (rotation about the vertical), q[3] rotor 2 (on link 1, radial axis), q[4] radius of the centre of mass of link 2 (m)";
+  output Real dq[4](each start = 0, each fixed = true) "time derivatives of q";
   output Real y[2] "link positions (the controlled outputs)";
   Real B_E[4, 4] "inertia matrix B_E(q) of links and rotors";
   Real c_E[4] "centrifugal and Coriolis terms";

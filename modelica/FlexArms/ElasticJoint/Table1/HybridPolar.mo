@@ -11,8 +11,8 @@ model HybridPolar "Two-link polar arm, first joint elastic, second rigid (Table 
   parameter FlexArms.Units.RotationalSpringConstant K1 = 200.0 "stiffness of joint 1";
   parameter Real NT1 = 10.0 "transmission ratio of joint 1";
   input FlexArms.Units.Torque tau[2] "motor torques (force for a prismatic joint)";
-  output FlexArms.Units.Angle q[3](each start = 0) "q[1] rotor 1, q[2] azimuth of link 1, q[3] elevation of link 2 (rigid joint, driven by tau[2])";
-  output FlexArms.Units.AngularVelocity dq[3](each start = 0) "time derivatives of q";
+  output FlexArms.Units.Angle q[3](each start = 0, each fixed = true) "q[1] rotor 1, q[2] azimuth of link 1, q[3] elevation of link 2 (rigid joint, driven by tau[2])";
+  output FlexArms.Units.AngularVelocity dq[3](each start = 0, each fixed = true) "time derivatives of q";
   output FlexArms.Units.Angle y[2] "link positions (the controlled outputs)";
   Real B_E[3, 3] "inertia matrix B_E(q) of links and rotors";
   Real c_E[3] "centrifugal and Coriolis terms";

@@ -16,8 +16,8 @@ model Planar "Two-link planar arm (Table 1, row 4): parallel axes, both joints e
   parameter FlexArms.Units.RotationalSpringConstant K2 = 200.0 "stiffness of joint 2";
   parameter Real NT2 = 10.0 "transmission ratio of joint 2";
   input FlexArms.Units.Torque tau[2] "motor torques (force for a prismatic joint)";
-  output FlexArms.Units.Angle q[4](each start = 0) "q[1] rotor 1, q[2] link 1 (from the horizontal), q[3] rotor 2 (w.r.t. link 1), q[4] link 2 (w.r.t. link 1)";
-  output FlexArms.Units.AngularVelocity dq[4](each start = 0) "time derivatives of q";
+  output FlexArms.Units.Angle q[4](each start = 0, each fixed = true) "q[1] rotor 1, q[2] link 1 (from the horizontal), q[3] rotor 2 (w.r.t. link 1), q[4] link 2 (w.r.t. link 1)";
+  output FlexArms.Units.AngularVelocity dq[4](each start = 0, each fixed = true) "time derivatives of q";
   output FlexArms.Units.Angle y[2] "link positions (the controlled outputs)";
   Real B_E[4, 4] "inertia matrix B_E(q) of links and rotors";
   Real c_E[4] "centrifugal and Coriolis terms";

@@ -8,8 +8,8 @@ model SingleLink "Single link with an elastic joint (Table 1, row 1), vertical p
   parameter FlexArms.Units.RotationalSpringConstant K1 = 100.0 "joint stiffness";
   parameter Real NT1 = 10.0 "transmission ratio (NT1 > 1)";
   input FlexArms.Units.Torque tau[1] "motor torques (force for a prismatic joint)";
-  output FlexArms.Units.Angle q[2](each start = 0) "q[1] rotor 1, q[2] link (from the horizontal)";
-  output FlexArms.Units.AngularVelocity dq[2](each start = 0) "time derivatives of q";
+  output FlexArms.Units.Angle q[2](each start = 0, each fixed = true) "q[1] rotor 1, q[2] link (from the horizontal)";
+  output FlexArms.Units.AngularVelocity dq[2](each start = 0, each fixed = true) "time derivatives of q";
   output FlexArms.Units.Angle y[1] "link positions (the controlled outputs)";
   Real B_E[2, 2] "inertia matrix B_E(q) of links and rotors";
   Real c_E[2] "centrifugal and Coriolis terms";

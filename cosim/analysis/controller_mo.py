@@ -94,33 +94,33 @@ def _parameter_lines():
     from cosim.compiler.library import parse_library
 
     flat = flatten_class(parse_library(), CASE_STUDY)
-    lines = [f'  parameter Real {v.name} = {float(v.start)!r} "{v.description or v.name} (plant model value)";'
-             for v in flat.parameters]
+    lines = [f'  parameter Real {v.name}{f"(unit = {chr(34)}{v.unit}{chr(34)})" if v.unit else ""} = {float(v.start)!r} '
+             f'"{v.description or v.name} (plant model value)";' for v in flat.parameters]
     return [v.name for v in flat.parameters], lines
 
 
 HEADER = '''within FlexArms.Control;
 block HybridPlanarLinearizing "Dynamic linearizing and decoupling controller of De Luca (section 5), generated"
 {parameters}
-  parameter Real pole = 20 "outer loop: the four closed-loop poles of each chain at -pole (rad/s)";
-  parameter Real k3 = 4*pole "gain on the 3rd derivative error";
-  parameter Real k2 = 6*pole^2 "gain on the 2nd derivative error";
-  parameter Real k1 = 4*pole^3 "gain on the 1st derivative error";
-  parameter Real k0 = pole^4 "gain on the position error";
-  parameter Real h_hold = 0 "hold-aware evaluation: half the communication step (0: the continuous law)";
+  parameter Real pole(unit = "s-1") = 20 "outer loop: the four closed-loop poles of each chain at -pole (rad/s)";
+  parameter Real k3(unit = "s-1") = 4*pole "gain on the 3rd derivative error";
+  parameter Real k2(unit = "s-2") = 6*pole^2 "gain on the 2nd derivative error";
+  parameter Real k1(unit = "s-3") = 4*pole^3 "gain on the 1st derivative error";
+  parameter Real k0(unit = "s-4") = pole^4 "gain on the position error";
+  parameter Real h_hold(unit = "s") = 0 "hold-aware evaluation: half the communication step (0: the continuous law)";
   parameter Real detQ_min = 1e-3 "the controller reports a singular point when |det Q| < detQ_min";
-  input Real q[3] "plant state: q1 link 1, q2 motor 2, q3 link 2";
-  input Real dq[3] "plant state: velocities";
-  input Real y_d[2] "desired outputs (q1, q3), at t + h_hold";
-  input Real dy_d[2] "1st derivative of y_d";
-  input Real ddy_d[2] "2nd derivative of y_d";
-  input Real d3y_d[2] "3rd derivative of y_d";
-  input Real d4y_d[2] "4th derivative of y_d (feedforward of v)";
-  output Real tau[2] "motor torques";
+  input Real q[3](each unit = "rad") "plant state: q1 link 1, q2 motor 2, q3 link 2";
+  input Real dq[3](each unit = "rad/s") "plant state: velocities";
+  input Real y_d[2](each unit = "rad") "desired outputs (q1, q3), at t + h_hold";
+  input Real dy_d[2](each unit = "rad/s") "1st derivative of y_d";
+  input Real ddy_d[2](each unit = "rad/s2") "2nd derivative of y_d";
+  input Real d3y_d[2](each unit = "rad/s3") "3rd derivative of y_d";
+  input Real d4y_d[2](each unit = "rad/s4") "4th derivative of y_d (feedforward of v)";
+  output Real tau[2](each unit = "N.m") "motor torques";
   output Real det_Q "det Q(x) (beta = Q^-1)";
-  output Real e[2] "y_d - y (y_d as input, at t + h_hold)";
+  output Real e[2](each unit = "rad") "y_d - y (y_d as input, at t + h_hold)";
   Real z[2](each start = 0, each fixed = true) "dynamic extension: z1 = w1, z2 = z1'";
-  Real tau_raw[2] "torques of the control law";
+  Real tau_raw[2](each unit = "N.m") "torques of the control law";
   Real dz2 "z2' = wbar1";
   Real t[{count}] "intermediate values of the generated law";
 equation

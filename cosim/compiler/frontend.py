@@ -11,6 +11,7 @@ Mends (each covered by a test):
 """
 
 import math
+import re
 import warnings
 
 import casadi as ca
@@ -248,17 +249,36 @@ def _attr(v, name):
     return value
 
 
-def _meta(var, kind, comments, output=False, start=None):
+def _declared(symbols, name, key):
+    """An attribute of the declaration of ``name`` (``q``, ``q[2]``, ``M[1,2]``) in the flat class:
+    pymoca keeps the unit, quantity and displayUnit of a user type there, and an array of them
+    (``unit = {"rad", "m"}``) element by element, but drops both from array elements."""
+    base, _, index = name.partition("[")
+    attr = getattr(symbols.get(base), key, None)
+    for i in (int(k) for k in index.rstrip("]").split(",") if k.strip()):
+        if not isinstance(attr, ast.Array):
+            break
+        attr = attr.values[i - 1] if 0 < i <= len(attr.values) else None
+    value = getattr(attr, "value", None)
+    return value if isinstance(value, str) and value else None
+
+
+def _meta(var, kind, symbols, output=False, start=None):
     name = var.symbol.name()
     base = name.split("[")[0]
     if base.startswith("der("):
         base = base[4:].rstrip(")").split("[")[0]
     type_name = {bool: "Boolean", int: "Integer"}.get(var.python_type, "Real")
+    sym = symbols.get(base)
+
+    def attr(key):  # a derivative's unit is set from its state's (_fix_derivative_units)
+        return _attr(var, key) or (None if kind == "derivative" else _declared(symbols, name, key))
+
     return Variable(
         name=name, kind=kind, start=start, output=output, type_name=type_name,
-        unit=_attr(var, "unit"), display_unit=_attr(var, "displayUnit"),
-        quantity=_attr(var, "quantity"), min=_num_or_none(_attr(var, "min")),
-        max=_num_or_none(_attr(var, "max")), description=comments.get(base, ""))
+        unit=attr("unit"), display_unit=attr("displayUnit"),
+        quantity=attr("quantity"), min=_num_or_none(_attr(var, "min")),
+        max=_num_or_none(_attr(var, "max")), description=sym.comment if sym is not None else "")
 
 
 def _num_or_none(value):
@@ -293,8 +313,7 @@ def flatten_class(tree, class_name):
     except ModelicaError as exc:
         raise UnsupportedConstructError(f"{class_name}: {exc}") from None
     flat_cls = flat.classes[class_name]
-    comments = {name: sym.comment for name, sym in flat_cls.symbols.items()}
-    return _build(class_name, cls, model, comments)
+    return _build(class_name, cls, model, dict(flat_cls.symbols))
 
 
 def _is_array(sym):
@@ -331,6 +350,7 @@ def _warn_unfixed_states(class_name, model):
 
 
 def _build(class_name, cls, model, comments):
+    """``comments``: the flat class's symbols by declared name (comments, units)."""
     _warn_unfixed_states(class_name, model)
     independent, dependent, structural = _split_parameters(model)
     outputs = {name.split("[")[0] for name in model.outputs}
@@ -384,7 +404,7 @@ def _build(class_name, cls, model, comments):
         t=sx["t"], x=sx["x"], dx=sx["dx"], w=sx["w"], u=sx["u"], p=sx["p"], pc=sx["pc"],
         residuals=residuals, pc_values=pc_values, x_start=x_start,
         x_start_calculated=calculated_starts,
-        asserts=[(i, comments[v.symbol.name()][len("assert: "):]) for i, v in enumerate(model.alg_states)
+        asserts=[(i, comments[v.symbol.name()].comment[len("assert: "):]) for i, v in enumerate(model.alg_states)
                  if v.symbol.name().startswith(ASSERT_PREFIX)],
     )
     _fix_derivative_units(flat)
@@ -407,7 +427,18 @@ def _fix_derivative_units(flat):
     for state, der in zip(flat.states, flat.derivatives):
         der.description = f"time derivative of {state.name}"
         if state.unit:
-            der.unit = _TIME_DERIVATIVE_UNIT.get(state.unit, f"{state.unit}/s")
+            der.unit = _time_derivative_unit(state.unit)
+
+
+def _time_derivative_unit(unit):
+    """The unit of d/dt of a quantity in ``unit``; a unit with a fractional exponent (kg1/2)
+    already uses '/', so its time power is written as a factor s-1, s-2."""
+    if unit in _TIME_DERIVATIVE_UNIT:
+        return _TIME_DERIVATIVE_UNIT[unit]
+    if re.search(r"\d/\d", unit):
+        match = re.search(r"\.s-(\d+)$", unit)
+        return f"{unit[:match.start()]}.s-{int(match.group(1)) + 1}" if match else f"{unit}.s-1"
+    return f"{unit}/s"
 
 
 def _modification_args(modification):

@@ -8,7 +8,7 @@ model HybridPlanar "Two-link planar arm, rigid first joint, elastic second joint
   parameter FlexArms.Units.Length l1 = 0.5 "length of link 1";
   parameter FlexArms.Units.Length l2 = 0.4 "length of link 2";
   parameter FlexArms.Units.RotationalSpringConstant K = 20 "stiffness of the second joint";
-  parameter Real NT = 10 "transmission ratio of the second joint (NT > 1)";
+  parameter Real NT(unit = "1") = 10 "transmission ratio of the second joint (NT > 1)";
   parameter FlexArms.Units.Inertia A1 = JR0 + JR1 + JRp + m1*l1^2 + mp*(l1^2 + l2^2) "constant A1";
   parameter FlexArms.Units.Inertia A2 = JRp + mp*l2^2 "constant A2";
   parameter FlexArms.Units.Inertia A3 = mp*l1*l2 "constant A3";

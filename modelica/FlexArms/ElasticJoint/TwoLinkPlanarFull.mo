@@ -1,7 +1,7 @@
 within FlexArms.ElasticJoint;
 model TwoLinkPlanarFull "Two-link planar arm with elastic joints, complete model (1)-(2) of De Luca (2000), S != 0"
   extends FlexArms.ElasticJoint.PartialTwoLinkPlanar(a1 = I1 + m1*d1^2 + I2 + m2*(l1^2 + d2^2) + mm2*l1^2 + J[2]/NT2^2);
-  parameter Real NT2 = 5 "gear ratio of motor 2 (rotor angle = NT2 * theta[2])";
+  parameter Real NT2(unit = "1") = 5 "gear ratio of motor 2 (rotor angle = NT2 * theta[2])";
   parameter FlexArms.Units.Inertia S12 = J[2]/NT2 "inertial coupling of rotor 2 with link 1, S = [0, S12; 0, 0]";
   parameter FlexArms.Units.Inertia S[2, 2] = [0, S12; 0, 0] "motor-link inertial coupling (constant, strictly upper triangular)";
 equation

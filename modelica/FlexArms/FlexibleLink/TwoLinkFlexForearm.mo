@@ -11,7 +11,7 @@ model TwoLinkFlexForearm "FLEXARM: rigid first link, flexible forearm with two m
   parameter Real dphi0[2] = {5.74, 11.64} "phi_i'(0): hub slopes of the forearm modes";
   parameter Real phiL[2] = {-1.13868, 0.76603} "phi_i(l2)/l2 for the forearm tip angle (from cosim.beam.fit_deluca, signs matched to dphi0)";
   parameter FlexArms.Units.AngularVelocity omega[2] = {2*3.141592653589793*4.716, 2*3.141592653589793*14.395} "forearm eigenfrequencies (4.716, 14.395 Hz)";
-  parameter Real zeta[2] = {0.07, 0.03} "modal damping ratios";
+  parameter Real zeta[2](each unit = "1") = {0.07, 0.03} "modal damping ratios";
   input FlexArms.Units.Torque tau[2] "motor torques at the shoulder and the elbow";
   output FlexArms.Units.Angle theta[2](each start = 0, each fixed = true) "joint angles: link 1, forearm (pinned frame) w.r.t. link 1";
   output FlexArms.Units.AngularVelocity dtheta[2](each start = 0, each fixed = true) "joint angular velocities";

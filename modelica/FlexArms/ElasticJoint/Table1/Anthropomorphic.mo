@@ -16,11 +16,11 @@ model Anthropomorphic "Three-link anthropomorphic arm (Table 1, row 7): azimuth,
   parameter FlexArms.Units.Length d3 = 0.25 "distance joint 3 - centre of mass of link 3";
   parameter FlexArms.Units.Acceleration g0 = 9.81 "gravity";
   parameter FlexArms.Units.RotationalSpringConstant K1 = 300.0 "stiffness of joint 1";
-  parameter Real NT1 = 10.0 "transmission ratio of joint 1";
+  parameter Real NT1(unit = "1") = 10.0 "transmission ratio of joint 1";
   parameter FlexArms.Units.RotationalSpringConstant K2 = 300.0 "stiffness of joint 2";
-  parameter Real NT2 = 10.0 "transmission ratio of joint 2";
+  parameter Real NT2(unit = "1") = 10.0 "transmission ratio of joint 2";
   parameter FlexArms.Units.RotationalSpringConstant K3 = 200.0 "stiffness of joint 3";
-  parameter Real NT3 = 10.0 "transmission ratio of joint 3";
+  parameter Real NT3(unit = "1") = 10.0 "transmission ratio of joint 3";
   input FlexArms.Units.Torque tau[3] "motor torques (force for a prismatic joint)";
   output FlexArms.Units.Angle q[6](each start = 0, each fixed = true) "q[1] rotor 1, q[2] azimuth of link 1, q[3] rotor 2 (on link 1), q[4] elevation of link 2, q[5] rotor 3 (on link 2), q[6] link 3 w.r.t. link 2";
   output FlexArms.Units.AngularVelocity dq[6](each start = 0, each fixed = true) "time derivatives of q";

@@ -9,7 +9,7 @@ model HybridPolar "Two-link polar arm, first joint elastic, second rigid (Table 
   parameter FlexArms.Units.Length d2 = 0.3 "distance joint 2 - centre of mass of link 2";
   parameter FlexArms.Units.Acceleration g0 = 9.81 "gravity";
   parameter FlexArms.Units.RotationalSpringConstant K1 = 200.0 "stiffness of joint 1";
-  parameter Real NT1 = 10.0 "transmission ratio of joint 1";
+  parameter Real NT1(unit = "1") = 10.0 "transmission ratio of joint 1";
   input FlexArms.Units.Torque tau[2] "motor torques (force for a prismatic joint)";
   output FlexArms.Units.Angle q[3](each start = 0, each fixed = true) "q[1] rotor 1, q[2] azimuth of link 1, q[3] elevation of link 2 (rigid joint, driven by tau[2])";
   output FlexArms.Units.AngularVelocity dq[3](each start = 0, each fixed = true) "time derivatives of q";

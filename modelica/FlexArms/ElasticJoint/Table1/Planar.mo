@@ -12,9 +12,9 @@ model Planar "Two-link planar arm (Table 1, row 4): parallel axes, both joints e
   parameter FlexArms.Units.Length d2 = 0.25 "distance joint 2 - centre of mass of link 2";
   parameter FlexArms.Units.Acceleration g0 = 9.81 "gravity along -y (vertical plane); 0 for the horizontal plane";
   parameter FlexArms.Units.RotationalSpringConstant K1 = 300.0 "stiffness of joint 1";
-  parameter Real NT1 = 10.0 "transmission ratio of joint 1";
+  parameter Real NT1(unit = "1") = 10.0 "transmission ratio of joint 1";
   parameter FlexArms.Units.RotationalSpringConstant K2 = 200.0 "stiffness of joint 2";
-  parameter Real NT2 = 10.0 "transmission ratio of joint 2";
+  parameter Real NT2(unit = "1") = 10.0 "transmission ratio of joint 2";
   input FlexArms.Units.Torque tau[2] "motor torques (force for a prismatic joint)";
   output FlexArms.Units.Angle q[4](each start = 0, each fixed = true) "q[1] rotor 1, q[2] link 1 (from the horizontal), q[3] rotor 2 (w.r.t. link 1), q[4] link 2 (w.r.t. link 1)";
   output FlexArms.Units.AngularVelocity dq[4](each start = 0, each fixed = true) "time derivatives of q";

@@ -9,9 +9,9 @@ model Polar "Two-link polar arm (Table 1, row 3): azimuth and elevation joints (
   parameter FlexArms.Units.Length d2 = 0.3 "distance joint 2 - centre of mass of link 2";
   parameter FlexArms.Units.Acceleration g0 = 9.81 "gravity";
   parameter FlexArms.Units.RotationalSpringConstant K1 = 200.0 "stiffness of joint 1";
-  parameter Real NT1 = 10.0 "transmission ratio of joint 1";
+  parameter Real NT1(unit = "1") = 10.0 "transmission ratio of joint 1";
   parameter FlexArms.Units.RotationalSpringConstant K2 = 150.0 "stiffness of joint 2";
-  parameter Real NT2 = 10.0 "transmission ratio of joint 2";
+  parameter Real NT2(unit = "1") = 10.0 "transmission ratio of joint 2";
   input FlexArms.Units.Torque tau[2] "motor torques (force for a prismatic joint)";
   output FlexArms.Units.Angle q[4](each start = 0, each fixed = true) "q[1] rotor 1, q[2] azimuth of link 1, q[3] rotor 2 (on link 1, horizontal axis), q[4] elevation of link 2";
   output FlexArms.Units.AngularVelocity dq[4](each start = 0, each fixed = true) "time derivatives of q";

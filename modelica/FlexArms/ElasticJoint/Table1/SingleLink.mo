@@ -6,7 +6,7 @@ model SingleLink "Single link with an elastic joint (Table 1, row 1), vertical p
   parameter FlexArms.Units.Length dL = 0.25 "joint-to-centre-of-mass distance";
   parameter FlexArms.Units.Acceleration g0 = 9.81 "gravity (vertical plane)";
   parameter FlexArms.Units.RotationalSpringConstant K1 = 100.0 "joint stiffness";
-  parameter Real NT1 = 10.0 "transmission ratio (NT1 > 1)";
+  parameter Real NT1(unit = "1") = 10.0 "transmission ratio (NT1 > 1)";
   input FlexArms.Units.Torque tau[1] "motor torques (force for a prismatic joint)";
   output FlexArms.Units.Angle q[2](each start = 0, each fixed = true) "q[1] rotor 1, q[2] link (from the horizontal)";
   output FlexArms.Units.AngularVelocity dq[2](each start = 0, each fixed = true) "time derivatives of q";

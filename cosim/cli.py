@@ -1,8 +1,8 @@
 """Command line.
 
-``cosim build [MODEL ...] [--compiler auto|casadi|omc]``, ``cosim plan|run|compare|bless SCENARIO``,
-``cosim run --all``, ``cosim run FILE.ssp``, ``cosim regress``, ``cosim ssp export|import``,
-``cosim table-fmu TABLE.csv OUT.fmu``, ``cosim list``, ``cosim info MODEL|FMU``.
+``cosim build [MODEL ...] [--compiler auto|casadi|omc] [--platform win64]``,
+``cosim plan|run|compare|bless SCENARIO``, ``cosim run --all``, ``cosim run FILE.ssp``, ``cosim regress``,
+``cosim ssp export|import``, ``cosim table-fmu TABLE.csv OUT.fmu``, ``cosim list``, ``cosim info MODEL|FMU``.
 """
 
 import argparse
@@ -25,7 +25,8 @@ def _build(args):
     models = args.models or default_models()
     for name in models:
         start = time.perf_counter()
-        (path,) = build([name], out_dir=args.out, compiler=args.compiler)
+        platforms = ("linux64", *(p for p in args.platform if p != "linux64"))
+        (path,) = build([name], out_dir=args.out, compiler=args.compiler, platforms=platforms)
         print(f"built {path} in {time.perf_counter() - start:.2f} s")
     return 0
 
@@ -219,6 +220,8 @@ def _parser():
     build.add_argument("--compiler", default="auto", choices=("auto", "casadi", "omc"),
                        help="auto = the embedded pymoca + CasADi compiler")
     build.add_argument("--out", default="fmus", help="output folder (default: fmus)")
+    build.add_argument("--platform", action="append", default=[], choices=("linux64", "win64"),
+                       help="add a binary for this platform besides linux64 (win64: mingw-w64 cross compiler)")
     build.set_defaults(func=_build)
     for name, func, doc in (("plan", _plan, "write results/SCENARIO/feedforward.csv"),
                             ("run", _run, "plan, co-simulate, write results and metrics (or run an SSP file)"),

@@ -18,7 +18,7 @@ def _backend(compiler):
     return "casadi" if compiler == "auto" else compiler
 
 
-def build(class_names, out_dir="fmus", compiler="auto", roots=(DEFAULT_LIBRARY,)):
+def build(class_names, out_dir="fmus", compiler="auto", roots=(DEFAULT_LIBRARY,), platforms=("linux64",)):
     """Build one FMU per class name.
 
     Parameters
@@ -30,6 +30,8 @@ def build(class_names, out_dir="fmus", compiler="auto", roots=(DEFAULT_LIBRARY,)
         ``auto`` is the embedded compiler (pymoca + CasADi).
     roots : sequence of path-like
         Modelica library roots.
+    platforms : sequence of str
+        Binaries of the embedded compiler's FMUs: ``linux64`` and optionally ``win64``.
 
     Returns
     -------
@@ -37,9 +39,11 @@ def build(class_names, out_dir="fmus", compiler="auto", roots=(DEFAULT_LIBRARY,)
     """
     backend = _backend(compiler)
     if backend == "omc":
+        if tuple(platforms) != ("linux64",):
+            raise CosimError("the omc backend builds linux64 binaries only; use --compiler casadi for win64")
         return [build_omc(name, out_dir, roots) for name in class_names]
     tree = parse_library(roots)
-    return [build_embedded(name, Path(out_dir), tree) for name in class_names]
+    return [build_embedded(name, Path(out_dir), tree, platforms) for name in class_names]
 
 
 def default_models(roots=(DEFAULT_LIBRARY,)):

@@ -20,9 +20,9 @@ from cosim.compiler.causalize import causalize
 from cosim.compiler.codegen import write_config, write_functions
 from cosim.compiler.frontend import flatten_class
 from cosim.compiler.model_description import model_description_xml
-from cosim.errors import BuildError
+from cosim.errors import BackendUnavailableError, BuildError
 
-__all__ = ["build_embedded", "source_files", "C_DIR", "CFLAGS"]
+__all__ = ["build_embedded", "source_files", "C_DIR", "CFLAGS", "PLATFORMS"]
 
 C_DIR = Path(__file__).resolve().parent / "c"
 CFLAGS = ["-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-std=c99", "-Wall", "-Wno-unused-variable",
@@ -46,13 +46,28 @@ def source_files():
     return WRAPPER_SOURCES + ["model_funcs.c"]
 
 
-def _compile(sources_dir, binary):
+# FMI 2.0 platform folder -> (compiler, flags, binary suffix, Debian package of the compiler)
+PLATFORMS = {
+    "linux64": ("gcc", CFLAGS, ".so", "gcc"),
+    # exports: only the fmi2 functions (FMI2_Export is __declspec(dllexport) on _WIN32); C99 printf
+    # formats (%zu) from mingw's own stdio; libgcc linked in, so the DLL needs only KERNEL32 and msvcrt
+    "win64": ("x86_64-w64-mingw32-gcc", ["-shared", "-O2", "-std=c99", "-Wall", "-Wno-unused-variable",
+                                         "-Wno-unused-but-set-variable", "-Wno-misleading-indentation",
+                                         "-D__USE_MINGW_ANSI_STDIO=1", "-static-libgcc"], ".dll", "gcc-mingw-w64-x86-64"),
+}
+
+
+def _compile(sources_dir, binary, platform="linux64"):
+    compiler, flags, _suffix, package = PLATFORMS[platform]
+    if shutil.which(compiler) is None:
+        raise BackendUnavailableError(f"'{compiler}' is not on PATH: the {platform} binary cannot be built "
+                                      f"(Debian package {package})")
     binary.parent.mkdir(parents=True, exist_ok=True)
-    cmd = ["gcc", *CFLAGS, f"-I{sources_dir}", *(str(sources_dir / name) for name in source_files()),
+    cmd = [compiler, *flags, f"-I{sources_dir}", *(str(sources_dir / name) for name in source_files()),
            "-o", str(binary), "-lm"]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
-        raise BuildError(f"gcc failed ({' '.join(cmd)}):\n{proc.stderr[-4000:]}")
+        raise BuildError(f"{compiler} failed ({' '.join(cmd)}):\n{proc.stderr[-4000:]}")
 
 
 def _documentation(flat):
@@ -86,7 +101,7 @@ def _zip(staging, target):
             tmp.unlink()
 
 
-def build_embedded(class_name, out_dir, tree):
+def build_embedded(class_name, out_dir, tree, platforms=("linux64",)):
     """Compile one class to ``out_dir/<modelIdentifier>.fmu`` with pymoca + CasADi + gcc.
 
     Parameters
@@ -95,6 +110,8 @@ def build_embedded(class_name, out_dir, tree):
     out_dir : path-like
     tree : pymoca.ast.Tree
         Parsed library (:func:`cosim.compiler.library.parse_library`).
+    platforms : sequence of str
+        Binaries to include, keys of :data:`PLATFORMS` (win64: cross-compiled with mingw-w64).
 
     Returns
     -------
@@ -114,7 +131,10 @@ def build_embedded(class_name, out_dir, tree):
             shutil.copy(C_DIR / name, sources)
         for header in (C_DIR / "include").glob("*.h"):
             shutil.copy(header, sources)
-        _compile(sources, staging / "binaries" / "linux64" / f"{mid}.so")
+        for platform in platforms:
+            if platform not in PLATFORMS:
+                raise BuildError(f"unknown platform '{platform}'; choose from {', '.join(PLATFORMS)}")
+            _compile(sources, staging / "binaries" / platform / f"{mid}{PLATFORMS[platform][2]}", platform)
         ode = ca.Function("ode_split", [explicit.t, explicit.x, explicit.u, explicit.p, explicit.pc,
                                         explicit.wg], [explicit.dx, explicit.w])
         xml = model_description_xml(flat, ode, guid, source_files())

@@ -11,7 +11,6 @@ Mends (each covered by a test):
 """
 
 import math
-import re
 import warnings
 
 import casadi as ca
@@ -427,18 +426,7 @@ def _fix_derivative_units(flat):
     for state, der in zip(flat.states, flat.derivatives):
         der.description = f"time derivative of {state.name}"
         if state.unit:
-            der.unit = _time_derivative_unit(state.unit)
-
-
-def _time_derivative_unit(unit):
-    """The unit of d/dt of a quantity in ``unit``; a unit with a fractional exponent (kg1/2)
-    already uses '/', so its time power is written as a factor s-1, s-2."""
-    if unit in _TIME_DERIVATIVE_UNIT:
-        return _TIME_DERIVATIVE_UNIT[unit]
-    if re.search(r"\d/\d", unit):
-        match = re.search(r"\.s-(\d+)$", unit)
-        return f"{unit[:match.start()]}.s-{int(match.group(1)) + 1}" if match else f"{unit}.s-1"
-    return f"{unit}/s"
+            der.unit = _TIME_DERIVATIVE_UNIT.get(state.unit, f"{state.unit}/s")
 
 
 def _modification_args(modification):

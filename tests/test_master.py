@@ -106,7 +106,8 @@ def test_fmu_error_mid_run_stops_and_keeps_results(tmp_path):
     with System([Component("blow", str(blow))]) as system:
         run = simulate(system, 0.0, 2.0, 0.03)  # x = 1/(1 - t): the pole lies inside [0.99, 1.02]
     assert not run.complete
-    assert "FMU 'blow' returned fmi2Error from fmi2DoStep at t = 0.99" in run.error
+    # the step across the pole cannot be completed: fmi2Discard (the FMU keeps its last good state)
+    assert "FMU 'blow' returned fmi2Discard from fmi2DoStep at t = 0.99" in run.error
     t = run.data["time"]
     assert len(t) == 34 and t[-1] == pytest.approx(0.99)
     np.testing.assert_allclose(run.data["blow.x"], 1 / (1 - t), rtol=1e-6)  # x = 1/(1-t) while it lasts

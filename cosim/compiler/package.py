@@ -48,7 +48,7 @@ def source_files():
 
 # FMI 2.0 platform folder -> (compiler, flags, binary suffix, Debian package of the compiler)
 PLATFORMS = {
-    "linux64": ("gcc", CFLAGS, ".so", "gcc"),
+    "linux64": ("gcc", None, ".so", "gcc"),  # None: CFLAGS, read at build time
     # exports: only the fmi2 functions (FMI2_Export is __declspec(dllexport) on _WIN32); C99 printf
     # formats (%zu) from mingw's own stdio; libgcc linked in, so the DLL needs only KERNEL32 and msvcrt
     "win64": ("x86_64-w64-mingw32-gcc", ["-shared", "-O2", "-std=c99", "-Wall", "-Wno-unused-variable",
@@ -59,6 +59,7 @@ PLATFORMS = {
 
 def _compile(sources_dir, binary, platform="linux64"):
     compiler, flags, _suffix, package = PLATFORMS[platform]
+    flags = CFLAGS if flags is None else flags
     if shutil.which(compiler) is None:
         raise BackendUnavailableError(f"'{compiler}' is not on PATH: the {platform} binary cannot be built "
                                       f"(Debian package {package})")

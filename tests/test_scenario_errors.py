@@ -80,8 +80,9 @@ def test_fmu_error_mid_run_exits_1_keeps_rows_and_says_complete_false(scenario_d
     np.testing.assert_allclose(result["blow.x"], 1 / (1 - result["time"]), rtol=1e-6)
     metrics = json.loads((out / "run" / "metrics.json").read_text())
     assert metrics["complete"] is False
-    assert "FMU 'blow' returned fmi2Error from fmi2DoStep at t = 0.99" in metrics["error"]
-    assert f"{path} did not complete: FMU 'blow' returned fmi2Error" in capsys.readouterr().err
+    # the step across the pole cannot be completed: fmi2Discard, the FMU keeps its last good state
+    assert "FMU 'blow' returned fmi2Discard from fmi2DoStep at t = 0.99" in metrics["error"]
+    assert f"{path} did not complete: FMU 'blow' returned fmi2Discard" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("which,value,message", [

@@ -54,3 +54,26 @@ def rebuild_and_compare(fmu, work):
 def test_fmpy_rebuilds_the_fmu_from_its_sources_with_the_same_trace(library_fmus, name, tmp_path):
     # another compiler invocation (CMake's Release flags): same arithmetic up to rounding
     assert rebuild_and_compare(library_fmus[name], tmp_path) <= 1e-12
+
+
+def main(paths):
+    """Rebuild each FMU with fmpy and print the largest relative trace difference and validate_fmu's
+    problems: ``python tests/test_fmu_rebuild.py fmus/*.fmu``."""
+    import sys
+    import tempfile
+
+    from fmpy.validation import validate_fmu
+    worst = 0.0
+    for path in paths:
+        with tempfile.TemporaryDirectory() as work:
+            diff = rebuild_and_compare(path, work)
+        worst = max(worst, diff)
+        print(f"{path}: rebuilt, max relative difference {diff:.3g}, validate_fmu problems {len(validate_fmu(path))}",
+              file=sys.stderr, flush=True)
+    print(f"worst {worst:.3g} over {len(paths)} FMUs", file=sys.stderr)
+    return 0 if worst <= 1e-12 else 1
+
+
+if __name__ == "__main__":
+    import sys
+    sys.exit(main(sys.argv[1:]))

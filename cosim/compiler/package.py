@@ -20,9 +20,9 @@ from cosim.compiler.causalize import causalize
 from cosim.compiler.codegen import write_config, write_functions
 from cosim.compiler.frontend import flatten_class
 from cosim.compiler.model_description import model_description_xml
-from cosim.errors import BuildError
+from cosim.errors import BackendUnavailableError, BuildError
 
-__all__ = ["build_embedded", "C_DIR", "CFLAGS"]
+__all__ = ["build_embedded", "source_files", "C_DIR", "CFLAGS", "PLATFORMS"]
 
 C_DIR = Path(__file__).resolve().parent / "c"
 CFLAGS = ["-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-std=c99", "-Wall", "-Wno-unused-variable",
@@ -38,13 +38,37 @@ def _guid(flat, generated_c):
     return "{" + str(uuid.UUID(digest.hexdigest()[:32])) + "}"
 
 
-def _compile(sources_dir, binary):
+WRAPPER_SOURCES = sorted(p.name for p in C_DIR.glob("*.c"))
+
+
+def source_files():
+    """The C files of every FMU, in compile order: the generic wrapper, then the model's."""
+    return WRAPPER_SOURCES + ["model_funcs.c"]
+
+
+# FMI 2.0 platform folder -> (compiler, flags, binary suffix, Debian package of the compiler)
+PLATFORMS = {
+    "linux64": ("gcc", None, ".so", "gcc"),  # None: CFLAGS, read at build time
+    # exports: only the fmi2 functions (FMI2_Export is __declspec(dllexport) on _WIN32); C99 printf
+    # formats (%zu) from mingw's own stdio; libgcc linked in, so the DLL needs only KERNEL32 and msvcrt
+    "win64": ("x86_64-w64-mingw32-gcc", ["-shared", "-O2", "-std=c99", "-Wall", "-Wno-unused-variable",
+                                         "-Wno-unused-but-set-variable", "-Wno-misleading-indentation",
+                                         "-D__USE_MINGW_ANSI_STDIO=1", "-static-libgcc"], ".dll", "gcc-mingw-w64-x86-64"),
+}
+
+
+def _compile(sources_dir, binary, platform="linux64"):
+    compiler, flags, _suffix, package = PLATFORMS[platform]
+    flags = CFLAGS if flags is None else flags
+    if shutil.which(compiler) is None:
+        raise BackendUnavailableError(f"'{compiler}' is not on PATH: the {platform} binary cannot be built "
+                                      f"(Debian package {package})")
     binary.parent.mkdir(parents=True, exist_ok=True)
-    cmd = ["gcc", *CFLAGS, f"-I{sources_dir}", str(sources_dir / "fmi2_wrapper.c"),
-           str(sources_dir / "model_funcs.c"), "-o", str(binary), "-lm"]
+    cmd = [compiler, *flags, f"-I{sources_dir}", *(str(sources_dir / name) for name in source_files()),
+           "-o", str(binary), "-lm"]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
-        raise BuildError(f"gcc failed ({' '.join(cmd)}):\n{proc.stderr[-4000:]}")
+        raise BuildError(f"{compiler} failed ({' '.join(cmd)}):\n{proc.stderr[-4000:]}")
 
 
 def _documentation(flat):
@@ -53,7 +77,16 @@ def _documentation(flat):
             f"<h1>{flat.class_name}</h1><p>{html.escape(flat.description)}</p>{info}"
             "<h2>Solver</h2><p>Co-Simulation: Dormand-Prince 5(4) with step-size control, relative "
             "and absolute tolerance from fmi2SetupExperiment (default 1e-8); inputs held over each "
-            "communication step unless input derivatives are set.</p></body></html>")
+            "communication step unless input derivatives are set (fmi2SetRealInputDerivatives, order 1, "
+            "after fmi2SetReal of the input); the extrapolation never overwrites the inputs. A step that "
+            "cannot be completed returns fmi2Discard with the states and outputs of the last accepted "
+            "integrator step, whose time fmi2GetRealStatus(fmi2LastSuccessfulTime) reports.</p>"
+            "<h2>Calling sequence</h2><p>Every function checks the state of the FMI 2.0 state machine and "
+            "the interface type; a forbidden call, a wrong array length, an unknown value reference or a "
+            "NULL pointer returns fmi2Error with a log message and puts the instance in the error state, "
+            "where only fmi2SetDebugLogging, fmi2Reset, fmi2FreeInstance and the FMU-state functions that "
+            "roll back are accepted. FMU states can be saved, restored and serialized (same binary only)."
+            "</p></body></html>")
 
 
 def _zip(staging, target):
@@ -69,7 +102,7 @@ def _zip(staging, target):
             tmp.unlink()
 
 
-def build_embedded(class_name, out_dir, tree):
+def build_embedded(class_name, out_dir, tree, platforms=("linux64",)):
     """Compile one class to ``out_dir/<modelIdentifier>.fmu`` with pymoca + CasADi + gcc.
 
     Parameters
@@ -78,6 +111,8 @@ def build_embedded(class_name, out_dir, tree):
     out_dir : path-like
     tree : pymoca.ast.Tree
         Parsed library (:func:`cosim.compiler.library.parse_library`).
+    platforms : sequence of str
+        Binaries to include, keys of :data:`PLATFORMS` (win64: cross-compiled with mingw-w64).
 
     Returns
     -------
@@ -93,13 +128,17 @@ def build_embedded(class_name, out_dir, tree):
         sources.mkdir(parents=True)
         guid = _guid(flat, write_functions(flat, explicit, sources).read_text())
         write_config(flat, explicit, guid, sources)
-        shutil.copy(C_DIR / "fmi2_wrapper.c", sources)
+        for name in WRAPPER_SOURCES + sorted(p.name for p in C_DIR.glob("*.h")):
+            shutil.copy(C_DIR / name, sources)
         for header in (C_DIR / "include").glob("*.h"):
             shutil.copy(header, sources)
-        _compile(sources, staging / "binaries" / "linux64" / f"{mid}.so")
+        for platform in platforms:
+            if platform not in PLATFORMS:
+                raise BuildError(f"unknown platform '{platform}'; choose from {', '.join(PLATFORMS)}")
+            _compile(sources, staging / "binaries" / platform / f"{mid}{PLATFORMS[platform][2]}", platform)
         ode = ca.Function("ode_split", [explicit.t, explicit.x, explicit.u, explicit.p, explicit.pc,
                                         explicit.wg], [explicit.dx, explicit.w])
-        xml = model_description_xml(flat, ode, guid, ["fmi2_wrapper.c", "model_funcs.c"])
+        xml = model_description_xml(flat, ode, guid, source_files())
         (staging / "modelDescription.xml").write_text(xml)
         (staging / "documentation").mkdir()
         (staging / "documentation" / "index.html").write_text(_documentation(flat))

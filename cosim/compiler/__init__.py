@@ -4,7 +4,7 @@ from pathlib import Path
 
 from cosim.compiler.library import DEFAULT_LIBRARY, list_models, parse_library
 from cosim.compiler.omc import build_omc, omc_available
-from cosim.compiler.package import build_embedded
+from cosim.compiler.package import NUMERIC_MIN, build_embedded
 from cosim.errors import CosimError
 
 __all__ = ["build", "build_all", "default_models", "COMPILERS"]
@@ -18,7 +18,7 @@ def _backend(compiler):
     return "casadi" if compiler == "auto" else compiler
 
 
-def build(class_names, out_dir="fmus", compiler="auto", roots=(DEFAULT_LIBRARY,)):
+def build(class_names, out_dir="fmus", compiler="auto", roots=(DEFAULT_LIBRARY,), numeric_min=NUMERIC_MIN):
     """Build one FMU per class name.
 
     Parameters
@@ -30,6 +30,10 @@ def build(class_names, out_dir="fmus", compiler="auto", roots=(DEFAULT_LIBRARY,)
         ``auto`` is the embedded compiler (pymoca + CasADi).
     roots : sequence of path-like
         Modelica library roots.
+    numeric_min : int or None
+        Embedded compiler: linear blocks of at least this many unknowns are solved numerically
+        at run time (dense LU in the generated C), smaller ones symbolically; None: all
+        symbolically.
 
     Returns
     -------
@@ -39,7 +43,7 @@ def build(class_names, out_dir="fmus", compiler="auto", roots=(DEFAULT_LIBRARY,)
     if backend == "omc":
         return [build_omc(name, out_dir, roots) for name in class_names]
     tree = parse_library(roots)
-    return [build_embedded(name, Path(out_dir), tree) for name in class_names]
+    return [build_embedded(name, Path(out_dir), tree, numeric_min) for name in class_names]
 
 
 def default_models(roots=(DEFAULT_LIBRARY,)):

@@ -5,14 +5,16 @@ Steps
 1. incidence of the unknowns z = [dx; w] in the equations (sparsity of dF/dz);
 2. maximum bipartite matching equation <-> unknown (scipy.sparse.csgraph);
 3. strongly connected components in dependency order (Tarjan): block lower triangular form;
-4. each block solved in turn: symbolically when it is linear in its own unknowns, else by a
-   generated Newton iteration (CasADi ``fast_newton``, which code-generates to plain C).
+4. each block solved in turn: symbolically when it is linear in its own unknowns (or, above a
+   size given by the caller, numerically at run time: dense LU in the generated code, see
+   :mod:`cosim.compiler.staging`), else by a generated Newton iteration (CasADi
+   ``fast_newton``, which code-generates to plain C).
 
 Diagnostics name counts, equations and variables: unbalanced, structurally singular,
 numerically singular (generic rank test) and higher-index models are reported, not crashed on.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -21,7 +23,7 @@ from scipy.sparse.csgraph import maximum_bipartite_matching
 
 from cosim.errors import HigherIndexError, SingularModelError, StructureError, UnbalancedModelError
 
-__all__ = ["ExplicitModel", "causalize"]
+__all__ = ["ExplicitModel", "ImplicitBlock", "causalize", "newton_solver"]
 
 NEWTON_TOL = 1e-12
 GENERIC_POINTS = 3
@@ -34,7 +36,10 @@ class ExplicitModel:
 
     All are expressions of the MX symbols ``t, x, u, p, pc, wg`` (``wg``: the guess for the
     algebraic unknowns, used as the Newton start value). ``blocks`` lists the block sizes and
-    whether each is linear, for reports.
+    whether each is linear, for reports. ``implicit`` lists the blocks solved at run time
+    (nonlinear, and linear ones solved numerically: in ``dx`` and ``w`` these are MX linear
+    solves), ``z_sx`` the unknowns ``[dx; w]`` as SX expressions of the knowns and of the
+    implicit blocks' placeholders, for code generation (:mod:`cosim.compiler.staging`).
     """
 
     t: ca.MX
@@ -47,6 +52,17 @@ class ExplicitModel:
     w: ca.MX
     res: ca.MX
     blocks: list
+    implicit: list = field(default_factory=list)
+    z_sx: ca.SX = None
+
+    @property
+    def numeric_blocks(self):
+        """The linear blocks solved numerically at run time."""
+        return [b for b in self.implicit if b.kind == "linear"]
+
+    def residual_labels(self):
+        """For each entry of ``res``, the failure message of its (nonlinear) block."""
+        return [b.failure() for b in self.implicit if b.kind == "nonlinear" for _ in b.names]
 
 
 def _eq_text(expr, limit=90):
@@ -69,7 +85,7 @@ def _check_balance(n_eq, names):
 
 
 def _match(incidence, residuals, names):
-    empty = [i for i in range(incidence.shape[0]) if incidence[i].nnz == 0]
+    empty = [int(i) for i in np.flatnonzero(np.diff(incidence.indptr) == 0)]
     if empty:
         eqs = "; ".join(f"equation {i + 1}: {_eq_text(residuals[i])} = 0" for i in empty)
         raise HigherIndexError(
@@ -123,13 +139,21 @@ def _tarjan(n, successors):
 def sort_blocks(incidence, var_of_eq):
     """Blocks (lists of equation indices) in solving order."""
     eq_of_var = {int(v): i for i, v in enumerate(var_of_eq)}
-    successors = [[eq_of_var[j] for j in incidence[i].indices if eq_of_var[j] != i]
+    ptr, ind = incidence.indptr, incidence.indices
+    successors = [[eq_of_var[int(j)] for j in ind[ptr[i]:ptr[i + 1]] if eq_of_var[int(j)] != i]
                   for i in range(incidence.shape[0])]
     return _tarjan(incidence.shape[0], successors)
 
 
+def _trivially_regular(jac):
+    """A scalar block whose coefficient is a nonzero constant needs no generic-point test."""
+    return jac.numel() == 1 and jac.nnz() == 1 and jac.is_constant() and float(jac) != 0.0
+
+
 def _generic_rank_check(jac, args, eqs, names):
     """Raise when the block Jacobian is singular at every one of a few random generic points."""
+    if _trivially_regular(jac):
+        return
     fun = ca.Function("jac_block", args, [jac])
     rng = np.random.default_rng(12345)
     for _ in range(GENERIC_POINTS):
@@ -143,46 +167,94 @@ def _generic_rank_check(jac, args, eqs, names):
         f"{', '.join(names)} (their Jacobian is rank deficient at generic points)")
 
 
+@dataclass
+class ImplicitBlock:
+    """A block whose solution stands in the explicit expressions as placeholder symbols ``ph``.
+
+    ``kind`` is ``"nonlinear"`` (``residual(ph) = 0``, solved by Newton) or ``"linear"``
+    (``matrix ph = rhs``, solved numerically at run time). ``number`` is the block's 1-based
+    position in the solving order, ``names`` its unknowns.
+    """
+
+    kind: str
+    number: int
+    names: list
+    unknowns: list
+    ph: ca.SX
+    residual: ca.SX = None
+    matrix: ca.SX = None
+    rhs: ca.SX = None
+
+    def failure(self):
+        """What the FMU reports when the block cannot be solved at run time."""
+        what = "did not converge" if self.kind == "nonlinear" else "is singular"
+        return f"{self.kind} block {self.number} ({', '.join(self.names)}) {what}"
+
+
 class _BlockSolver:
     """Solves blocks in order, keeping every solved unknown as an SX expression of the knowns
-    and of placeholder symbols that stand for the solutions of nonlinear blocks."""
+    and of placeholder symbols that stand for the solutions of implicit blocks (nonlinear ones,
+    and linear ones of at least ``numeric_min`` unknowns)."""
 
-    def __init__(self, flat):
+    def __init__(self, flat, incidence, numeric_min=None):
         self.flat = flat
+        self.incidence = incidence
+        self.numeric_min = numeric_min
         self.z = ca.vertcat(flat.dx, flat.w)
         self.knowns = [flat.t, flat.x, flat.u, flat.p, flat.pc]
         self.solved = [None] * self.z.numel()
-        self.nonlinear = []  # (placeholder SX, residual SX, unknown indices)
+        self.implicit = []
         self.blocks = []
 
-    def _substituted(self, residuals):
-        done = [i for i, e in enumerate(self.solved) if e is not None]
-        if not done:
-            return residuals
-        return ca.substitute(residuals, ca.vertcat(*[self.z[i] for i in done]),
-                             ca.vertcat(*[self.solved[i] for i in done]))
+    def _used(self, eqs, unknowns):
+        """Indices of the unknowns of earlier blocks that the block's equations contain."""
+        ind = self.incidence
+        used = {int(j) for i in eqs for j in ind.indices[ind.indptr[i]:ind.indptr[i + 1]]}
+        return sorted(used - set(unknowns))
 
     def solve(self, eqs, unknowns, names):
+        """Solve one block; derivatives are taken on the block's own (small) equations and the
+        earlier unknowns substituted after, so the cost does not grow with the model."""
         zb = ca.vertcat(*[self.z[j] for j in unknowns])
-        fb = self._substituted(ca.vertcat(*[self.flat.residuals[i] for i in eqs]))
-        jb = ca.jacobian(fb, zb)
-        placeholders = [ph for ph, _, _ in self.nonlinear]
-        args = self.knowns + placeholders + [zb]
-        _generic_rank_check(jb, args, eqs, [names[j] for j in unknowns])
-        if not ca.depends_on(jb, zb):
-            f0 = ca.substitute(fb, zb, ca.SX.zeros(zb.shape))
-            sol = -f0 / jb if zb.numel() == 1 else -ca.solve(jb, f0)
-            self.blocks.append((len(eqs), True))
+        fo = ca.vertcat(*[self.flat.residuals[i] for i in eqs])
+        jo = ca.jacobian(fo, zb)
+        used = self._used(eqs, unknowns)
+        z_used = ca.vertcat(*[self.z[j] for j in used]) if used else ca.SX(0, 1)
+        e_used = ca.vertcat(*[self.solved[j] for j in used]) if used else ca.SX(0, 1)
+        jb = ca.substitute(jo, z_used, e_used) if used else jo
+        block_names = [names[j] for j in unknowns]
+        args = self.knowns + [b.ph for b in self.implicit] + [zb]
+        _generic_rank_check(jb, args, eqs, block_names)
+        number = len(self.blocks) + 1
+        linear = not ca.depends_on(jo, zb)
+        at = ca.SX.zeros(zb.shape) if linear else ca.SX.sym(f"nl{number}", zb.numel())
+        fb = ca.substitute(fo, ca.vertcat(zb, z_used), ca.vertcat(at, e_used))
+        if linear and (self.numeric_min is None or zb.numel() < self.numeric_min):
+            sol = -fb / jb if zb.numel() == 1 else -ca.solve(jb, fb)
+        elif linear:
+            sol = ca.SX.sym(f"lin{number}", zb.numel())
+            self.implicit.append(ImplicitBlock("linear", number, block_names, list(unknowns), sol,
+                                               matrix=jb, rhs=-fb))
         else:
-            sol = ca.SX.sym(f"nl{len(self.nonlinear)}", zb.numel())
-            self.nonlinear.append((sol, ca.substitute(fb, zb, sol), list(unknowns)))
-            self.blocks.append((len(eqs), False))
+            sol = at
+            self.implicit.append(ImplicitBlock("nonlinear", number, block_names, list(unknowns), sol,
+                                               residual=fb))
+        self.blocks.append((len(eqs), linear))
         for k, j in enumerate(unknowns):
             self.solved[j] = sol[k]
 
 
+def newton_solver(k, block, known_sx, ph_sx):
+    """The residual function and the generated Newton iteration (``fast_newton``) of a block."""
+    g = ca.Function(f"block{k}", [block.ph, ca.vertcat(*known_sx, *ph_sx)], [block.residual])
+    rf = ca.rootfinder(f"newton{k}", "fast_newton", g,
+                       {"abstol": NEWTON_TOL, "abstolStep": NEWTON_TOL, "max_iter": 100})
+    return g, rf
+
+
 def _to_mx(flat, solver, n_dx):
-    """Build the MX graph: rootfinders for nonlinear blocks, then the explicit expressions."""
+    """Build the MX graph: rootfinders for nonlinear blocks, MX linear solves for the numeric
+    linear ones, then the explicit expressions."""
     mx = {k: ca.MX.sym(k, getattr(flat, k).shape) for k in ("x", "u", "p", "pc")}
     mx["t"] = ca.MX.sym("time")
     mx["wg"] = ca.MX.sym("wg", flat.w.numel())
@@ -190,15 +262,17 @@ def _to_mx(flat, solver, n_dx):
     known_sx = [flat.t, flat.x, flat.u, flat.p, flat.pc]
     known_mx = [mx[k] for k in ("t", "x", "u", "p", "pc")]
     ph_sx, ph_mx, residuals = [], [], []
-    for k, (ph, res, unknowns) in enumerate(solver.nonlinear):
-        g = ca.Function(f"block{k}", [ph, ca.vertcat(*known_sx, *ph_sx)], [res])
-        rf = ca.rootfinder(f"newton{k}", "fast_newton", g,
-                           {"abstol": NEWTON_TOL, "abstolStep": NEWTON_TOL, "max_iter": 100})
-        guess = ca.vertcat(*[zg[j] for j in unknowns])
+    for k, block in enumerate(solver.implicit):
         prev = ca.vertcat(*known_mx, *ph_mx)
-        sol = rf(guess, prev)
-        residuals.append(g(sol, prev))
-        ph_sx.append(ph)
+        if block.kind == "nonlinear":
+            g, rf = newton_solver(k, block, known_sx, ph_sx)
+            sol = rf(ca.vertcat(*[zg[j] for j in block.unknowns]), prev)
+            residuals.append(g(sol, prev))
+        else:
+            fab = ca.Function(f"linear{k}", [ca.vertcat(*known_sx, *ph_sx)], [block.matrix, block.rhs])
+            a_mx, b_mx = fab(prev)
+            sol = ca.solve(a_mx, b_mx)
+        ph_sx.append(block.ph)
         ph_mx.append(sol)
     z_expr = ca.vertcat(*solver.solved)
     fz = ca.Function("explicit", known_sx + ph_sx, [z_expr])
@@ -207,8 +281,15 @@ def _to_mx(flat, solver, n_dx):
     return mx, z_mx, res
 
 
-def causalize(flat):
+def causalize(flat, numeric_min=None):
     """Solve the residual equations of a :class:`FlatModel` for ``dx`` and ``w``.
+
+    Parameters
+    ----------
+    flat : FlatModel
+    numeric_min : int, optional
+        Linear blocks of at least this many unknowns are left to a numeric solve at run time
+        (see ``implicit``); None (the default) solves every linear block symbolically.
 
     Returns
     -------
@@ -219,12 +300,12 @@ def causalize(flat):
     UnbalancedModelError, SingularModelError, HigherIndexError
     """
     try:
-        return _causalize(flat)
+        return _causalize(flat, numeric_min)
     except StructureError as exc:
         raise type(exc)(f"{flat.class_name}: {exc}") from None
 
 
-def _causalize(flat):
+def _causalize(flat, numeric_min):
     names = [v.name for v in flat.derivatives + flat.algebraics]
     z = ca.vertcat(flat.dx, flat.w)
     _check_balance(flat.residuals.numel(), names)
@@ -235,10 +316,11 @@ def _causalize(flat):
                              ca.MX.sym("wg", 0), empty, empty, empty, [])
     incidence = _incidence(flat.residuals, z)
     var_of_eq = _match(incidence, flat.residuals, names)
-    solver = _BlockSolver(flat)
+    solver = _BlockSolver(flat, incidence, numeric_min)
     for block in sort_blocks(incidence, var_of_eq):
         solver.solve(block, [int(var_of_eq[i]) for i in block], names)
     n_dx = flat.dx.numel()
     mx, z_mx, res = _to_mx(flat, solver, n_dx)
     return ExplicitModel(mx["t"], mx["x"], mx["u"], mx["p"], mx["pc"], mx["wg"],
-                         z_mx[:n_dx, 0], z_mx[n_dx:, 0], res, solver.blocks)
+                         z_mx[:n_dx, 0], z_mx[n_dx:, 0], res, solver.blocks, solver.implicit,
+                         ca.vertcat(*solver.solved))

@@ -1,14 +1,18 @@
 """C code generation: CasADi functions of the explicit model, and the per-model configuration
 header that the generic FMI wrapper (``c/fmi2_wrapper.c``) includes."""
 
+import shutil
 from pathlib import Path
 
 import casadi as ca
+
+from cosim.compiler.driver import driver_header, driver_source
 
 __all__ = ["model_functions", "write_functions", "write_config", "DEFAULT_TOLERANCE", "NL_RESIDUAL_TOL"]
 
 DEFAULT_TOLERANCE = 1e-8
 NL_RESIDUAL_TOL = 1e-8
+C_DIR = Path(__file__).resolve().parent / "c"
 
 
 def model_functions(flat, explicit):
@@ -29,7 +33,7 @@ def model_functions(flat, explicit):
     dict of str to casadi.Function
     """
     e = explicit
-    m_init = ca.Function("m_init", [flat.p], [flat.pc_values, flat.x_start], ["p"], ["pc", "x0c"])
+    m_init = _m_init(flat)
     n_p = e.p.numel() + e.pc.numel()
     pr = ca.MX.sym("p_all", n_p)
     p_in, pc_in = (pr[: e.p.numel()], pr[e.p.numel():]) if n_p else (e.p, e.pc)
@@ -39,11 +43,16 @@ def model_functions(flat, explicit):
                         ["t", "x", "u", "p", "wg"], ["dx", "w", "res"])
     seed_x, seed_u = ca.MX.sym("seed_x", e.x.shape), ca.MX.sym("seed_u", e.u.shape)
     dx, w, _ = m_ode(*outer)
-    d_dx = ca.jtimes(dx, ca.vertcat(e.x, e.u), ca.vertcat(seed_x, seed_u))
-    d_w = ca.jtimes(w, ca.vertcat(e.x, e.u), ca.vertcat(seed_x, seed_u))
+    # one forward sweep for both outputs (two sweeps would repeat the nominal evaluation)
+    d_all = ca.jtimes(ca.vertcat(dx, w), ca.vertcat(e.x, e.u), ca.vertcat(seed_x, seed_u))
+    d_dx, d_w = d_all[:dx.numel()], d_all[dx.numel():]
     m_fwd = ca.Function("m_fwd", outer + [seed_x, seed_u], [d_dx, d_w],
                         ["t", "x", "u", "p", "wg", "seed_x", "seed_u"], ["d_dx", "d_w"])
     return {"m_init": m_init, "m_ode": m_ode, "m_fwd": m_fwd}
+
+
+def _m_init(flat):
+    return ca.Function("m_init", [flat.p], [flat.pc_values, flat.x_start], ["p"], ["pc", "x0c"])
 
 
 def _c_double(value):
@@ -54,7 +63,7 @@ def _c_string(text):
     return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
-def _config_header(flat, guid, n_res):
+def _config_header(flat, guid, labels):
     reals = flat.real_variables()
     starts = ", ".join(_c_double(v.start) for v in reals) or "0.0"
     names = ", ".join(_c_string(v.name) for v in reals) or '""'
@@ -70,7 +79,7 @@ def _config_header(flat, guid, n_res):
 #define NW {len(flat.algebraics)}
 #define NP {len(flat.parameters)}
 #define NPC {len(flat.calculated)}
-#define NRES {n_res}
+#define NRES {len(labels)}
 #define NINT {len(ints)}
 #define NBOOL {len(bools)}
 #define DEFAULT_TOLERANCE {DEFAULT_TOLERANCE!r}
@@ -80,21 +89,48 @@ static const char *const REAL_NAMES[] = {{{names}}};
 static const int STATE_START_CALCULATED[] = {{{calc}}};
 static const int INT_VALUES[] = {{{", ".join(str(int(v.start)) for v in ints) or "0"}}};
 static const int BOOL_VALUES[] = {{{", ".join(str(int(bool(v.start))) for v in bools) or "0"}}};
+/* for each entry of m_ode's res: the block it belongs to and what failed */
+static const char *const RES_BLOCK_TEXT[] = {{{", ".join(_c_string(t) for t in labels) or '""'}}};
 #endif
 """
 
 
-def write_functions(flat, explicit, directory):
-    """Generate ``model_funcs.c/.h`` (CasADi) into ``directory``; return the C file."""
-    cg = ca.CodeGenerator("model_funcs.c", {"with_header": True})
-    for fun in model_functions(flat, explicit).values():
-        cg.add(fun)
+def write_functions(flat, explicit, directory, staged=None):
+    """Generate the model's C into ``directory``; return the C files to compile.
+
+    Without numeric linear blocks: ``model_funcs.c/.h`` (CasADi). With them (``staged``, a
+    :class:`cosim.compiler.staging.Staged`): the stage functions in ``model_cas.c/.h`` (CasADi),
+    the driver ``model_funcs.c/.h`` and the dense LU ``dense_lu.c/.h``.
+    """
+    directory = Path(directory)
+    if staged is None:
+        cg = ca.CodeGenerator("model_funcs.c", {"with_header": True})
+        for fun in model_functions(flat, explicit).values():
+            cg.add(fun)
+        cg.generate(str(directory) + "/")
+        return [directory / "model_funcs.c"]
+    # work values in w[] rather than C locals: gcc's register allocation on thousands of locals
+    # live across the sin/cos calls of a mass matrix grows far faster than the code
+    cg = ca.CodeGenerator("model_cas.c", {"with_header": True, "avoid_stack": True})
+    cg.add(_m_init(flat))
+    for st in staged.stages:
+        cg.add(st.fun)
+        cg.add(st.fwd)
+    cg.add(staged.final)
+    cg.add(staged.final_fwd)
     cg.generate(str(directory) + "/")
-    return Path(directory) / "model_funcs.c"
+    (directory / "model_funcs.h").write_text(driver_header())
+    (directory / "model_funcs.c").write_text(driver_source(staged, flat.class_name))
+    for name in ("dense_lu.c", "dense_lu.h"):
+        shutil.copy(C_DIR / name, directory)
+    return [directory / "model_funcs.c", directory / "model_cas.c", directory / "dense_lu.c"]
 
 
-def write_config(flat, explicit, guid, directory):
-    """Write ``model_config.h``, the per-model header of the generic wrapper."""
+def write_config(flat, explicit, guid, directory, labels=None):
+    """Write ``model_config.h``, the per-model header of the generic wrapper.
+
+    ``labels``: the failure message of each residual entry (default: the explicit model's).
+    """
     path = Path(directory) / "model_config.h"
-    path.write_text(_config_header(flat, guid, explicit.res.numel()))
+    path.write_text(_config_header(flat, guid, explicit.residual_labels() if labels is None else labels))
     return path

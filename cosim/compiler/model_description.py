@@ -77,7 +77,7 @@ def _dependencies(expr, knowns, known_index):
     """1-based indices of the knowns that an expression depends on (structurally)."""
     if knowns.numel() == 0:
         return ""
-    sp = ca.jacobian(expr, knowns).sparsity()
+    sp = ca.jacobian_sparsity(expr, knowns)
     cols = sorted(set(sp.get_triplet()[1]))
     return " ".join(str(known_index[c]) for c in cols)
 

@@ -20,9 +20,14 @@ from cosim.compiler.causalize import causalize
 from cosim.compiler.codegen import write_config, write_functions
 from cosim.compiler.frontend import flatten_class
 from cosim.compiler.model_description import model_description_xml
+from cosim.compiler.staging import build_stages
 from cosim.errors import BuildError
 
-__all__ = ["build_embedded", "C_DIR", "CFLAGS"]
+__all__ = ["build_embedded", "C_DIR", "CFLAGS", "NUMERIC_MIN"]
+
+# linear blocks of at least this many unknowns are solved numerically at run time (dense LU in
+# the generated code); smaller ones symbolically. Chosen by measurement: bench/scaling.py.
+NUMERIC_MIN = 5
 
 C_DIR = Path(__file__).resolve().parent / "c"
 CFLAGS = ["-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-std=c99", "-Wall", "-Wno-unused-variable",
@@ -38,10 +43,11 @@ def _guid(flat, generated_c):
     return "{" + str(uuid.UUID(digest.hexdigest()[:32])) + "}"
 
 
-def _compile(sources_dir, binary):
+def _compile(sources_dir, binary, files, opt="-O2"):
     binary.parent.mkdir(parents=True, exist_ok=True)
-    cmd = ["gcc", *CFLAGS, f"-I{sources_dir}", str(sources_dir / "fmi2_wrapper.c"),
-           str(sources_dir / "model_funcs.c"), "-o", str(binary), "-lm"]
+    flags = [opt if f == "-O2" else f for f in CFLAGS]
+    cmd = ["gcc", *flags, f"-I{sources_dir}", *(str(sources_dir / f) for f in files),
+           "-o", str(binary), "-lm"]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
         raise BuildError(f"gcc failed ({' '.join(cmd)}):\n{proc.stderr[-4000:]}")
@@ -69,7 +75,7 @@ def _zip(staging, target):
             tmp.unlink()
 
 
-def build_embedded(class_name, out_dir, tree):
+def build_embedded(class_name, out_dir, tree, numeric_min=NUMERIC_MIN):
     """Compile one class to ``out_dir/<modelIdentifier>.fmu`` with pymoca + CasADi + gcc.
 
     Parameters
@@ -78,6 +84,9 @@ def build_embedded(class_name, out_dir, tree):
     out_dir : path-like
     tree : pymoca.ast.Tree
         Parsed library (:func:`cosim.compiler.library.parse_library`).
+    numeric_min : int or None
+        Linear blocks of at least this many unknowns are solved numerically at run time;
+        None solves all symbolically.
 
     Returns
     -------
@@ -85,21 +94,26 @@ def build_embedded(class_name, out_dir, tree):
         The FMU.
     """
     flat = flatten_class(tree, class_name)
-    explicit = causalize(flat)
+    explicit = causalize(flat, numeric_min)
+    staged = build_stages(flat, explicit) if explicit.numeric_blocks else None
+    labels = staged.residual_labels() if staged else explicit.residual_labels()
     mid = flat.model_identifier
     with tempfile.TemporaryDirectory(prefix=f"cosim_{mid}_") as tmp:
         staging = Path(tmp) / "fmu"
         sources = staging / "sources"
         sources.mkdir(parents=True)
-        guid = _guid(flat, write_functions(flat, explicit, sources).read_text())
-        write_config(flat, explicit, guid, sources)
+        generated = write_functions(flat, explicit, sources, staged)
+        guid = _guid(flat, "".join(path.read_text() for path in generated))
+        write_config(flat, explicit, guid, sources, labels)
         shutil.copy(C_DIR / "fmi2_wrapper.c", sources)
         for header in (C_DIR / "include").glob("*.h"):
             shutil.copy(header, sources)
-        _compile(sources, staging / "binaries" / "linux64" / f"{mid}.so")
+        files = ["fmi2_wrapper.c"] + [path.name for path in generated]
+        # staged code (work in memory, see codegen): -O1 compiles 3x faster than -O2, as fast at run time
+        _compile(sources, staging / "binaries" / "linux64" / f"{mid}.so", files, "-O1" if staged else "-O2")
         ode = ca.Function("ode_split", [explicit.t, explicit.x, explicit.u, explicit.p, explicit.pc,
                                         explicit.wg], [explicit.dx, explicit.w])
-        xml = model_description_xml(flat, ode, guid, ["fmi2_wrapper.c", "model_funcs.c"])
+        xml = model_description_xml(flat, ode, guid, files)
         (staging / "modelDescription.xml").write_text(xml)
         (staging / "documentation").mkdir()
         (staging / "documentation" / "index.html").write_text(_documentation(flat))

@@ -115,10 +115,17 @@ static int eval_ode(Inst *c, double t, const double *x, const double *u, double 
     return 0;
 }
 
+/* the block that made the last evaluation fail (RES_BLOCK_TEXT of model_config.h), else `otherwise` */
+static const char *failed_block(Inst *c, const char *otherwise) {
+    for (int i = 0; i < NRES; i++)
+        if (!(fabs(c->resid[i]) <= NL_RESIDUAL_TOL)) return RES_BLOCK_TEXT[i];
+    return otherwise;
+}
+
 static fmi2Status update(Inst *c) {
     if (!c->dirty) return fmi2OK;
     int rc = eval_ode(c, c->t, c->r + OFF_X, c->r + OFF_U, c->r + OFF_DX, c->r + OFF_W);
-    if (rc == 2) return fail(c, "a nonlinear equation block did not converge at t = %g", c->t);
+    if (rc == 2) return fail(c, "%s at t = %g", failed_block(c, "an equation block could not be solved"), c->t);
     if (rc == 1) return fail(c, "derivatives or outputs are NaN or Inf at t = %g", c->t);
     c->dirty = 0;
     return fmi2OK;
@@ -487,7 +494,8 @@ static fmi2Status integrate(Inst *c, double t_end) {
         double err = dp_trial(c, t, h);
         if (err < 0 || !isfinite(err)) {
             h *= 0.25; c->n_rejected++;
-            if (h < 1e-14 * fmax(1.0, fabs(t))) return fail(c, "state became NaN or Inf at t = %g", t);
+            if (h < 1e-14 * fmax(1.0, fabs(t)))
+                return fail(c, "%s at t = %g", failed_block(c, "state became NaN or Inf"), t);
             continue;
         }
         double fac = err > 0 ? 0.9 * pow(err, -0.2) : 5.0;

@@ -1,0 +1,154 @@
+"""Stages of a model with linear blocks solved numerically at run time.
+
+The model is cut at each numeric linear block ``A z = b``. Stage k is a CasADi function of the
+knowns and of the values ``ph`` of every implicit block solved before it; it runs the Newton
+iterations of the nonlinear blocks between the previous cut and this one, and returns their
+solutions ``nl``, their residuals ``res``, and the block's dense matrix ``A`` and right-hand side
+``b``. The generated driver (:mod:`cosim.compiler.driver`) factorises ``A`` (dense LU with partial
+pivoting, ``c/dense_lu.c``) and appends ``nl`` and ``z`` to ``ph``. The final stage returns
+``dx``, ``w`` and the residuals of the nonlinear blocks after the last cut.
+
+Forward derivatives: stage k's ``fwd`` function returns ``d nl`` and ``r = d(b - A z)`` along the
+seeds with ``z`` held fixed, so that ``dz = A^-1 r`` (from ``A dz + dA z = db``) reuses the
+factorisation of the nominal solve.
+"""
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from cosim.compiler.causalize import newton_solver
+
+__all__ = ["Stage", "Staged", "build_stages"]
+
+
+@dataclass
+class Stage:
+    """One numeric linear block and the nonlinear blocks solved just before it.
+
+    ``fun(t, x, u, p, wg, ph) -> (nl, res, A, b)``;
+    ``fwd(t, x, u, p, wg, ph, z, seed_x, seed_u, d_ph) -> (d_nl, r)``.
+    ``n_ph``: size of the ``ph`` it reads; ``res_labels``: failure message of each residual.
+    """
+
+    fun: ca.Function
+    fwd: ca.Function
+    n_ph: int
+    n_nl: int
+    size: int
+    label: str
+    res_labels: list
+
+
+@dataclass
+class Staged:
+    """The stages, then the final function ``(t, x, u, p, wg, ph) -> (dx, w, res)`` and its
+    forward derivative ``(t, x, u, p, wg, ph, seed_x, seed_u, d_ph) -> (d_dx, d_w)``."""
+
+    stages: list
+    final: ca.Function
+    final_fwd: ca.Function
+    n_ph: int
+    final_labels: list
+
+    def residual_labels(self):
+        """Failure message of each entry of the driver's ``res``: stage by stage, each stage's
+        nonlinear residuals then its singular-matrix flag, then the final residuals."""
+        labels = []
+        for st in self.stages:
+            labels += st.res_labels + [st.label]
+        return labels + self.final_labels
+
+
+class _Builder:
+    def __init__(self, explicit, flat):
+        e = explicit
+        self.flat = flat
+        self.known_sx = [flat.t, flat.x, flat.u, flat.p, flat.pc]
+        n_p = e.p.numel() + e.pc.numel()
+        self.p_all = ca.MX.sym("p_all", n_p)
+        p_in, pc_in = self.p_all[: e.p.numel()], self.p_all[e.p.numel():]
+        self.t, self.x, self.u, self.wg = ca.MX.sym("t"), ca.MX.sym("x", e.x.shape), \
+            ca.MX.sym("u", e.u.shape), ca.MX.sym("wg", e.wg.shape)
+        self.known_mx = [self.t, self.x, self.u, p_in, pc_in]
+        self.seed_x, self.seed_u = ca.MX.sym("seed_x", e.x.shape), ca.MX.sym("seed_u", e.u.shape)
+        self.zg = ca.vertcat(ca.MX.zeros(flat.dx.numel()), self.wg)
+        self.ph_sx = []
+        self.sizes = []  # size of each implicit block solved so far
+        self._new_stage()
+
+    def _new_stage(self):
+        n_ph = sum(self.sizes)
+        self.ph_in = ca.MX.sym("ph", n_ph)
+        self.d_ph = ca.MX.sym("d_ph", n_ph)
+        offsets = [sum(self.sizes[:k]) for k in range(len(self.sizes) + 1)]
+        self.vals = [self.ph_in[offsets[k]:offsets[k + 1]] for k in range(len(self.sizes))]
+        self.nl, self.res, self.labels = [], [], []
+
+    def _inputs(self):
+        return [self.t, self.x, self.u, self.p_all, self.wg, self.ph_in]
+
+    def _jtimes(self, expr):
+        wrt = ca.vertcat(self.x, self.u, self.ph_in)
+        return ca.densify(ca.jtimes(expr, wrt, ca.vertcat(self.seed_x, self.seed_u, self.d_ph)))
+
+    def nonlinear(self, k, block):
+        g, rf = newton_solver(k, block, self.known_sx, self.ph_sx)
+        prev = ca.vertcat(*self.known_mx, *self.vals)
+        sol = rf(ca.vertcat(*[self.zg[j] for j in block.unknowns]), prev)
+        self.res.append(g(sol, prev))
+        self.labels += [block.failure()] * block.ph.numel()
+        self._append(block, sol)
+        self.nl.append(sol)
+
+    def _append(self, block, value):
+        self.ph_sx.append(block.ph)
+        self.sizes.append(block.ph.numel())
+        self.vals.append(value)
+
+    def linear(self, k, block):
+        fab = ca.Function(f"linear{k}", [ca.vertcat(*self.known_sx, *self.ph_sx)],
+                          [block.matrix, block.rhs])
+        a_mx, b_mx = fab(ca.vertcat(*self.known_mx, *self.vals))
+        a_mx, b_mx = ca.densify(a_mx), ca.densify(b_mx)
+        nl = ca.vertcat(*self.nl) if self.nl else ca.MX(0, 1)
+        res = ca.vertcat(*self.res) if self.res else ca.MX(0, 1)
+        name = f"stage{len(self.stages)}"
+        fun = ca.Function(name, self._inputs(), [nl, res, a_mx, b_mx])
+        z = ca.MX.sym("z", block.ph.numel())
+        fwd = ca.Function(name + "_fwd", self._inputs() + [z, self.seed_x, self.seed_u, self.d_ph],
+                          [self._jtimes(nl), self._jtimes(b_mx - ca.mtimes(a_mx, z))])
+        self.stages.append(Stage(fun, fwd, self.ph_in.numel(), nl.numel(), block.ph.numel(),
+                                 block.failure(), self.labels))
+        self.ph_sx.append(block.ph)
+        self.sizes.append(block.ph.numel())
+        self._new_stage()
+
+    def final(self, z_sx, n_dx):
+        fz = ca.Function("explicit", self.known_sx + self.ph_sx, [z_sx])
+        z_mx = fz(*self.known_mx, *self.vals)
+        dx, w = ca.densify(z_mx[:n_dx]), ca.densify(z_mx[n_dx:])
+        res = ca.vertcat(*self.res) if self.res else ca.MX(0, 1)
+        final = ca.Function("final", self._inputs(), [dx, w, res])
+        d = self._jtimes(ca.vertcat(dx, w))
+        final_fwd = ca.Function("final_fwd", self._inputs() + [self.seed_x, self.seed_u, self.d_ph],
+                                [d[:n_dx], d[n_dx:]])
+        return final, final_fwd
+
+
+def build_stages(flat, explicit):
+    """Split an :class:`ExplicitModel` with numeric linear blocks into :class:`Stage` s.
+
+    Returns
+    -------
+    Staged
+    """
+    b = _Builder(explicit, flat)
+    b.stages = []
+    for k, block in enumerate(explicit.implicit):
+        if block.kind == "nonlinear":
+            b.nonlinear(k, block)
+        else:
+            b.linear(k, block)
+    final, final_fwd = b.final(explicit.z_sx, flat.dx.numel())
+    return Staged(b.stages, final, final_fwd, b.ph_in.numel(), b.labels)

@@ -2,7 +2,9 @@
 
 1. Build time of each FMU, stage by stage: front end (parse + flatten), causalization, and the
    whole build (CasADi code generation, gcc, zip).
-2. Master overhead: wall time of the ej1_tracking closed loop (plant + controller + table, 1.5 s
+2. Compiler scaling on a synthetic n-link arm (``bench/scaling.py``): build time and step cost
+   for n = 4, 8, 16, 24 and the growth exponent of the build time.
+3. Master overhead: wall time of the ej1_tracking closed loop (plant + controller + table, 1.5 s
    at 1 ms) divided by fmpy.simulate_fmu's wall time for the same plant FMU alone over the same
    horizon and step, driven by an input table (goal: at most 2.0). Best of 5 runs each.
 3. The same closed loop in a bare C loop over the same FMUs (``bare_loop.c``): the floor for the
@@ -103,8 +105,10 @@ def bare_loop_against_master(name="ej1_tracking"):
 if __name__ == "__main__":
     import end_effector
     import flexible_inversion
+    import scaling
 
     main()
+    scaling.main()
     master_overhead()
     bare_loop_against_master()
     print()

@@ -45,7 +45,7 @@ def _guid(flat, generated_c):
 
 def _compile(sources_dir, binary, files, opt="-O2"):
     binary.parent.mkdir(parents=True, exist_ok=True)
-    flags = [opt if f == "-O2" else f for f in CFLAGS]
+    flags = [opt if f == "-O2" else f for f in CFLAGS] + (["-fno-math-errno"] if opt == "-O1" else [])
     cmd = ["gcc", *flags, f"-I{sources_dir}", *(str(sources_dir / f) for f in files),
            "-o", str(binary), "-lm"]
     proc = subprocess.run(cmd, capture_output=True, text=True)

@@ -8,6 +8,10 @@ solutions ``nl``, their residuals ``res``, and the block's dense matrix ``A`` an
 pivoting, ``c/dense_lu.c``) and appends ``nl`` and ``z`` to ``ph``. The final stage returns
 ``dx``, ``w`` and the residuals of the nonlinear blocks after the last cut.
 
+Each stage also computes, in the same SX function as ``A`` and ``b``, every unknown that needs
+no later block (the entries of M(q) that are also model variables, say), so that shared terms
+are evaluated once; they travel in ``ph`` too.
+
 Forward derivatives: stage k's ``fwd`` function returns ``d nl`` and ``r = d(b - A z)`` along the
 seeds with ``z`` held fixed, so that ``dz = A^-1 r`` (from ``A dz + dA z = db``) reuses the
 factorisation of the nominal solve.
@@ -61,9 +65,13 @@ class Staged:
 
 
 class _Builder:
+    """Builds the stages. ``ph`` holds, in order, for each stage: the solutions of its nonlinear
+    blocks, the unknowns it computes ahead (``pre``: those that need no later block, evaluated
+    in the same SX function as the matrix, so shared terms such as the entries of M(q) are
+    computed once), and the solution of its linear block."""
+
     def __init__(self, explicit, flat):
         e = explicit
-        self.flat = flat
         self.known_sx = [flat.t, flat.x, flat.u, flat.p, flat.pc]
         n_p = e.p.numel() + e.pc.numel()
         self.p_all = ca.MX.sym("p_all", n_p)
@@ -73,16 +81,23 @@ class _Builder:
         self.known_mx = [self.t, self.x, self.u, p_in, pc_in]
         self.seed_x, self.seed_u = ca.MX.sym("seed_x", e.x.shape), ca.MX.sym("seed_u", e.u.shape)
         self.zg = ca.vertcat(ca.MX.zeros(flat.dx.numel()), self.wg)
+        self.z_sx = e.z_sx
+        self.level = _levels(e.z_sx, e.implicit)
         self.ph_sx = []
-        self.sizes = []  # size of each implicit block solved so far
+        self.layout = []  # (key, size): ("block", k) or ("pre", [z indices]) in ph order
+        self.pre = []     # z indices already computed by a stage
+        self.stages = []
         self._new_stage()
 
     def _new_stage(self):
-        n_ph = sum(self.sizes)
+        n_ph = sum(size for _, size in self.layout)
         self.ph_in = ca.MX.sym("ph", n_ph)
         self.d_ph = ca.MX.sym("d_ph", n_ph)
-        offsets = [sum(self.sizes[:k]) for k in range(len(self.sizes) + 1)]
-        self.vals = [self.ph_in[offsets[k]:offsets[k + 1]] for k in range(len(self.sizes))]
+        self.vals, self.pre_vals, offset = [], [], 0
+        for key, size in self.layout:
+            part = self.ph_in[offset:offset + size]
+            (self.vals if key[0] == "block" else self.pre_vals).append(part)
+            offset += size
         self.nl, self.res, self.labels = [], [], []
 
     def _inputs(self):
@@ -98,42 +113,63 @@ class _Builder:
         sol = rf(ca.vertcat(*[self.zg[j] for j in block.unknowns]), prev)
         self.res.append(g(sol, prev))
         self.labels += [block.failure()] * block.ph.numel()
-        self._append(block, sol)
+        self.ph_sx.append(block.ph)
+        self.layout.append((("block", k), block.ph.numel()))
+        self.vals.append(sol)
         self.nl.append(sol)
 
-    def _append(self, block, value):
-        self.ph_sx.append(block.ph)
-        self.sizes.append(block.ph.numel())
-        self.vals.append(value)
-
     def linear(self, k, block):
-        fab = ca.Function(f"linear{k}", [ca.vertcat(*self.known_sx, *self.ph_sx)],
-                          [block.matrix, block.rhs])
-        a_mx, b_mx = fab(ca.vertcat(*self.known_mx, *self.vals))
-        a_mx, b_mx = ca.densify(a_mx), ca.densify(b_mx)
-        nl = ca.vertcat(*self.nl) if self.nl else ca.MX(0, 1)
+        done = set(self.pre)
+        ahead = [j for j in range(self.z_sx.numel()) if j not in done and self.level[j] < k]
+        z_ahead = ca.vertcat(*[self.z_sx[j] for j in ahead]) if ahead else ca.SX(0, 1)
+        # common subexpressions merged (q_i - q_j of M and of c): sin and cos of one argument
+        # then compile to one sincos call
+        outputs = ca.cse([block.matrix, block.rhs, z_ahead])
+        fab = ca.Function(f"linear{k}", [ca.vertcat(*self.known_sx, *self.ph_sx)], outputs)
+        a_mx, b_mx, pre_mx = (ca.densify(v) for v in fab(ca.vertcat(*self.known_mx, *self.vals)))
+        out = ca.vertcat(*self.nl, pre_mx)
         res = ca.vertcat(*self.res) if self.res else ca.MX(0, 1)
         name = f"stage{len(self.stages)}"
-        fun = ca.Function(name, self._inputs(), [nl, res, a_mx, b_mx])
+        fun = ca.Function(name, self._inputs(), [out, res, a_mx, b_mx])
         z = ca.MX.sym("z", block.ph.numel())
         fwd = ca.Function(name + "_fwd", self._inputs() + [z, self.seed_x, self.seed_u, self.d_ph],
-                          [self._jtimes(nl), self._jtimes(b_mx - ca.mtimes(a_mx, z))])
-        self.stages.append(Stage(fun, fwd, self.ph_in.numel(), nl.numel(), block.ph.numel(),
+                          [self._jtimes(out), self._jtimes(b_mx - ca.mtimes(a_mx, z))])
+        self.stages.append(Stage(fun, fwd, self.ph_in.numel(), out.numel(), block.ph.numel(),
                                  block.failure(), self.labels))
+        self.layout.append((("pre", ahead), len(ahead)))
+        self.pre += ahead
         self.ph_sx.append(block.ph)
-        self.sizes.append(block.ph.numel())
+        self.layout.append((("block", k), block.ph.numel()))
         self._new_stage()
 
-    def final(self, z_sx, n_dx):
-        fz = ca.Function("explicit", self.known_sx + self.ph_sx, [z_sx])
-        z_mx = fz(*self.known_mx, *self.vals)
-        dx, w = ca.densify(z_mx[:n_dx]), ca.densify(z_mx[n_dx:])
+    def final(self, n_dx):
+        done = set(self.pre)
+        rest = [j for j in range(self.z_sx.numel()) if j not in done]
+        z_rest = ca.vertcat(*[self.z_sx[j] for j in rest]) if rest else ca.SX(0, 1)
+        fz = ca.Function("explicit", self.known_sx + self.ph_sx, [z_rest])
+        z_all = ca.vertcat(*self.pre_vals, fz(*self.known_mx, *self.vals))
+        order = {j: i for i, j in enumerate(self.pre + rest)}
+        z_mx = ca.densify(z_all[[order[j] for j in range(self.z_sx.numel())]])
+        dx, w = z_mx[:n_dx], z_mx[n_dx:]
         res = ca.vertcat(*self.res) if self.res else ca.MX(0, 1)
         final = ca.Function("final", self._inputs(), [dx, w, res])
         d = self._jtimes(ca.vertcat(dx, w))
         final_fwd = ca.Function("final_fwd", self._inputs() + [self.seed_x, self.seed_u, self.d_ph],
                                 [d[:n_dx], d[n_dx:]])
         return final, final_fwd
+
+
+def _levels(z_sx, implicit):
+    """For each unknown, the index of the last implicit block it depends on (-1: none)."""
+    level = [-1] * z_sx.numel()
+    if not implicit:
+        return level
+    ph = ca.vertcat(*[b.ph for b in implicit])
+    owner = [k for k, b in enumerate(implicit) for _ in range(b.ph.numel())]
+    rows, cols = ca.jacobian_sparsity(z_sx, ph).get_triplet()
+    for r, c in zip(rows, cols):
+        level[r] = max(level[r], owner[c])
+    return level
 
 
 def build_stages(flat, explicit):
@@ -144,11 +180,10 @@ def build_stages(flat, explicit):
     Staged
     """
     b = _Builder(explicit, flat)
-    b.stages = []
     for k, block in enumerate(explicit.implicit):
         if block.kind == "nonlinear":
             b.nonlinear(k, block)
         else:
             b.linear(k, block)
-    final, final_fwd = b.final(explicit.z_sx, flat.dx.numel())
+    final, final_fwd = b.final(flat.dx.numel())
     return Staged(b.stages, final, final_fwd, b.ph_in.numel(), b.labels)

@@ -13,6 +13,7 @@
    N = 4 000 and 64 000 (bench/end_effector.py).
 """
 
+import os
 import tempfile
 import time
 
@@ -20,6 +21,12 @@ from cosim.compiler import build, default_models
 from cosim.compiler.causalize import causalize
 from cosim.compiler.frontend import flatten_class
 from cosim.compiler.library import parse_library
+
+
+def _cpu():
+    """CPU time of this process and its finished children (gcc)."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
 
 
 def _timed(fun, *args, **kwargs):
@@ -31,13 +38,16 @@ def _timed(fun, *args, **kwargs):
 def main():
     tree, t_parse = _timed(parse_library)
     print(f"parse library: {t_parse:.3f} s")
-    print(f"{'model':40s} {'flatten s':>10s} {'causalize s':>12s} {'build s':>9s} {'build/flatten':>14s}")
+    print(f"{'model':45s} {'flatten s':>10s} {'causalize s':>12s} {'build s':>9s} {'build CPU s':>12s} "
+          f"{'build/flatten':>14s}  (goal: build < 2 s)")
     with tempfile.TemporaryDirectory() as out:
         for name in default_models():
             flat, t_flat = _timed(flatten_class, tree, name)
             _, t_caus = _timed(causalize, flat)
+            cpu = _cpu()
             _, t_build = _timed(build, [name], out_dir=out)
-            print(f"{name:40s} {t_flat:10.3f} {t_caus:12.3f} {t_build:9.3f} {t_build / t_flat:14.1f}")
+            cpu = _cpu() - cpu
+            print(f"{name:45s} {t_flat:10.3f} {t_caus:12.3f} {t_build:9.3f} {cpu:12.3f} {t_build / t_flat:14.1f}")
 
 
 def _best(fun, repeat=5):

@@ -13,6 +13,7 @@ __all__ = ["model_functions", "write_functions", "write_config", "DEFAULT_TOLERA
 DEFAULT_TOLERANCE = 1e-8
 NL_RESIDUAL_TOL = 1e-8
 C_DIR = Path(__file__).resolve().parent / "c"
+FWD_O0_BYTES = 150_000
 
 
 def model_functions(flat, explicit):
@@ -96,21 +97,29 @@ static const char *const RES_BLOCK_TEXT[] = {{{", ".join(_c_string(t) for t in l
 
 
 def write_functions(flat, explicit, directory, staged=None):
-    """Generate the model's C into ``directory``; return the C files to compile.
+    """Generate the model's C into ``directory``; return {C file: gcc optimisation flag}.
 
-    Without numeric linear blocks: ``model_funcs.c/.h`` (CasADi). With them (``staged``, a
-    :class:`cosim.compiler.staging.Staged`): the stage functions in ``model_cas.c/.h`` (CasADi),
-    the driver ``model_funcs.c/.h`` and the dense LU ``dense_lu.c/.h``.
+    Without numeric linear blocks: ``model_funcs.c/.h`` (CasADi: ``m_init``, ``m_ode``) and
+    ``model_fwd.c/.h`` (``m_fwd``, at -O0 when above FWD_O0_BYTES: directional derivatives are
+    not on the stepping path, and gcc -O2 takes seconds on a large forward sweep). With them
+    (``staged``, a :class:`cosim.compiler.staging.Staged`): the stage functions in
+    ``model_cas.c/.h`` (CasADi), the driver ``model_funcs.c/.h`` and the dense LU ``dense_lu.c/.h``.
     """
     directory = Path(directory)
     if staged is None:
-        cg = ca.CodeGenerator("model_funcs.c", {"with_header": True})
-        for fun in model_functions(flat, explicit).values():
-            cg.add(fun)
-        cg.generate(str(directory) + "/")
-        return [directory / "model_funcs.c"]
+        funs = model_functions(flat, explicit)
+        for name, keys in (("model_funcs", ("m_init", "m_ode")), ("model_fwd", ("m_fwd",))):
+            cg = ca.CodeGenerator(name + ".c", {"with_header": True})
+            for key in keys:
+                cg.add(funs[key])
+            cg.generate(str(directory) + "/")
+        header = directory / "model_funcs.h"
+        header.write_text(header.read_text() + '\n#include "model_fwd.h"\n')
+        big = (directory / "model_fwd.c").stat().st_size > FWD_O0_BYTES
+        return {directory / "model_funcs.c": "-O2", directory / "model_fwd.c": "-O0" if big else "-O2"}
     # work values in w[] rather than C locals: gcc's register allocation on thousands of locals
-    # live across the sin/cos calls of a mass matrix grows far faster than the code
+    # live across the sin/cos calls of a mass matrix grows far faster than the code; with that,
+    # -O1 compiles 3x faster than -O2 and runs as fast (bench/scaling.py)
     cg = ca.CodeGenerator("model_cas.c", {"with_header": True, "avoid_stack": True})
     cg.add(_m_init(flat))
     for st in staged.stages:
@@ -123,7 +132,7 @@ def write_functions(flat, explicit, directory, staged=None):
     (directory / "model_funcs.c").write_text(driver_source(staged, flat.class_name))
     for name in ("dense_lu.c", "dense_lu.h"):
         shutil.copy(C_DIR / name, directory)
-    return [directory / "model_funcs.c", directory / "model_cas.c", directory / "dense_lu.c"]
+    return {directory / name: "-O1" for name in ("model_funcs.c", "model_cas.c", "dense_lu.c")}
 
 
 def write_config(flat, explicit, guid, directory, labels=None):

@@ -47,11 +47,21 @@ def _guid(flat, generated_c):
     return "{" + str(uuid.UUID(digest.hexdigest()[:32])) + "}"
 
 
-def _compile(sources_dir, binary, files, opt="-O2"):
+def _compile(sources_dir, binary, files):
+    """Compile each file with its optimisation flag ({name: flag}) and link the binary."""
     binary.parent.mkdir(parents=True, exist_ok=True)
-    flags = [opt if f == "-O2" else f for f in CFLAGS] + (["-fno-math-errno"] if opt == "-O1" else [])
-    cmd = ["gcc", *flags, f"-I{sources_dir}", *(str(sources_dir / f) for f in files),
-           "-o", str(binary), "-lm"]
+    objects = []
+    with tempfile.TemporaryDirectory(prefix="cosim_obj_") as obj_dir:
+        for name, opt in files.items():
+            obj = Path(obj_dir) / (Path(name).stem + ".o")
+            flags = [opt if f == "-O2" else f for f in CFLAGS if f != "-shared"]
+            _gcc([*flags, f"-I{sources_dir}", "-c", str(sources_dir / name), "-o", str(obj)])
+            objects.append(str(obj))
+        _gcc(["-shared", *objects, "-o", str(binary), "-lm"])
+
+
+def _gcc(args):
+    cmd = ["gcc", *args]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
         raise BuildError(f"gcc failed ({' '.join(cmd)}):\n{proc.stderr[-4000:]}")
@@ -108,16 +118,15 @@ def build_embedded(class_name, out_dir, tree, numeric_min=NUMERIC_MIN):
         sources.mkdir(parents=True)
         generated = write_functions(flat, explicit, sources, staged)
         guid = _guid(flat, "".join(path.read_text() for path in generated))
+        files = {"fmi2_wrapper.c": "-O2", **{path.name: opt for path, opt in generated.items()}}
         write_config(flat, explicit, guid, sources, labels)
         shutil.copy(C_DIR / "fmi2_wrapper.c", sources)
         for header in (C_DIR / "include").glob("*.h"):
             shutil.copy(header, sources)
-        files = ["fmi2_wrapper.c"] + [path.name for path in generated]
-        # staged code (work in memory, see codegen): -O1 compiles 3x faster than -O2, as fast at run time
-        _compile(sources, staging / "binaries" / "linux64" / f"{mid}.so", files, "-O1" if staged else "-O2")
+        _compile(sources, staging / "binaries" / "linux64" / f"{mid}.so", files)
         ode = ca.Function("ode_split", [explicit.t, explicit.x, explicit.u, explicit.p, explicit.pc,
                                         explicit.wg], [explicit.dx, explicit.w])
-        xml = model_description_xml(flat, ode, guid, files)
+        xml = model_description_xml(flat, ode, guid, list(files))
         (staging / "modelDescription.xml").write_text(xml)
         (staging / "documentation").mkdir()
         (staging / "documentation" / "index.html").write_text(_documentation(flat))

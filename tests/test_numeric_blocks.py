@@ -46,6 +46,8 @@ def arm_fmus(tmp_path_factory):
 
 
 def test_numeric_build_has_the_solver_sources(arm_fmus):
+    from fmpy.validation import validate_fmu
+    assert validate_fmu(str(arm_fmus["numeric"])) == []
     md = read_model_description(str(arm_fmus["numeric"]))
     names = zipfile.ZipFile(arm_fmus["numeric"]).namelist()
     assert "sources/dense_lu.c" in names and "sources/model_cas.c" in names
@@ -188,3 +190,37 @@ def test_block_singular_at_run_time_is_named_in_model_exchange(singular_fmu, tmp
         fmu.getDerivatives(dx, 1)
     assert info.value.status == 3
     assert any("inst: linear block 2 (y[1], y[2]) is singular at t = 0.6" in m for _, m in log.messages)
+
+
+def test_numeric_block_between_nonlinear_blocks(tmp_path):
+    """Nonlinear -> numeric linear -> nonlinear: values and directional derivatives as symbolic."""
+    paths = {kind: build(["CompilerTests.MixedBlocks"], out_dir=tmp_path / kind, roots=[TEST_LIBRARY],
+                         numeric_min=numeric_min)[0]
+             for kind, numeric_min in (("symbolic", None), ("numeric", 2))}
+    assert "sources/dense_lu.c" in zipfile.ZipFile(paths["numeric"]).namelist()
+    me = {}
+    for kind, path in paths.items():
+        log = _Log()
+        fmu, md, cb = _instantiate(FMU2Model, path, tmp_path / f"x_{kind}", log)
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        fmu.enterContinuousTimeMode()
+        me[kind] = (fmu, {v.name: v.valueReference for v in md.modelVariables}, cb)
+    rng = np.random.default_rng(11)
+    for _ in range(4):
+        x, u = rng.uniform(-0.8, 0.8, 2), rng.uniform(-1, 1)
+        values, derivs = {}, {}
+        for kind, (fmu, vr, _cb) in me.items():
+            fmu.setContinuousStates((ctypes.c_double * 2)(*x), 2)
+            fmu.setReal([vr["u"]], [u])
+            names = ["der(x[1])", "der(x[2])", "v[1]", "v[2]", "v[3]", "r", "y1"]
+            values[kind] = np.array(fmu.getReal([vr[n] for n in names]))
+            derivs[kind] = np.array([fmu.getDirectionalDerivative([vr[n] for n in names], [vr[k]], [1.0])
+                                     for k in ("x[1]", "x[2]", "u")])
+        # both Newton iterations converge to 1e-12; the rest is round-off
+        np.testing.assert_allclose(values["numeric"], values["symbolic"], rtol=0, atol=1e-11)
+        np.testing.assert_allclose(derivs["numeric"], derivs["symbolic"], rtol=0, atol=1e-10)
+    for fmu, _vr, _cb in me.values():
+        fmu.terminate()
+        fmu.freeInstance()

@@ -48,21 +48,26 @@ def _guid(flat, generated_c):
 
 
 def _compile(sources_dir, binary, files):
-    """Compile each file with its optimisation flag ({name: flag}) and link the binary."""
+    """Compile the files ({name: optimisation flag}) and link the binary: one gcc call per flag."""
     binary.parent.mkdir(parents=True, exist_ok=True)
-    objects = []
+    groups = {}
+    for name, opt in files.items():
+        groups.setdefault(opt, []).append(str(sources_dir / name))
+    flags = {opt: [opt if f == "-O2" else f for f in CFLAGS] for opt in groups}
+    if len(groups) == 1:
+        ((opt, paths),) = groups.items()
+        _gcc([*flags[opt], f"-I{sources_dir}", *paths, "-o", str(binary), "-lm"])
+        return
     with tempfile.TemporaryDirectory(prefix="cosim_obj_") as obj_dir:
-        for name, opt in files.items():
-            obj = Path(obj_dir) / (Path(name).stem + ".o")
-            flags = [opt if f == "-O2" else f for f in CFLAGS if f != "-shared"]
-            _gcc([*flags, f"-I{sources_dir}", "-c", str(sources_dir / name), "-o", str(obj)])
-            objects.append(str(obj))
+        for opt, paths in groups.items():
+            _gcc([*(f for f in flags[opt] if f != "-shared"), f"-I{sources_dir}", "-c", *paths], cwd=obj_dir)
+        objects = sorted(str(p) for p in Path(obj_dir).glob("*.o"))
         _gcc(["-shared", *objects, "-o", str(binary), "-lm"])
 
 
-def _gcc(args):
+def _gcc(args, cwd=None):
     cmd = ["gcc", *args]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=cwd)
     if proc.returncode != 0:
         raise BuildError(f"gcc failed ({' '.join(cmd)}):\n{proc.stderr[-4000:]}")
 

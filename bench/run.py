@@ -7,7 +7,7 @@
 3. Master overhead: wall time of the ej1_tracking closed loop (plant + controller + table, 1.5 s
    at 1 ms) divided by fmpy.simulate_fmu's wall time for the same plant FMU alone over the same
    horizon and step, driven by an input table (goal: at most 2.0). Best of 5 runs each.
-3. The same closed loop in a bare C loop over the same FMUs (``bare_loop.c``): the floor for the
+4. The same closed loop in a bare C loop over the same FMUs (``bare_loop.c``): the floor for the
    master's per-step cost.
 4. The stable inversions (bench/flexible_inversion.py) and the FLEXARM end-effector inversion at
    N = 4 000 and 64 000 (bench/end_effector.py).

@@ -5,7 +5,8 @@ knowns and of the values ``ph`` of every implicit block solved before it; it run
 iterations of the nonlinear blocks between the previous cut and this one, and returns their
 solutions ``nl``, their residuals ``res``, and the block's dense matrix ``A`` and right-hand side
 ``b``. The generated driver (:mod:`cosim.compiler.driver`) factorises ``A`` (dense LU with partial
-pivoting, ``c/dense_lu.c``) and appends ``nl`` and ``z`` to ``ph``. The final stage returns
+pivoting, ``c/dense_lu.c``; a pivot below n eps max|A| sets the block's singular flag, which the
+FMU reports by the block's name) and appends ``nl`` and ``z`` to ``ph``. The final stage returns
 ``dx``, ``w`` and the residuals of the nonlinear blocks after the last cut.
 
 Each stage also computes, in the same SX function as ``A`` and ``b``, every unknown that needs
@@ -30,9 +31,11 @@ __all__ = ["Stage", "Staged", "build_stages"]
 class Stage:
     """One numeric linear block and the nonlinear blocks solved just before it.
 
-    ``fun(t, x, u, p, wg, ph) -> (nl, res, A, b)``;
-    ``fwd(t, x, u, p, wg, ph, z, seed_x, seed_u, d_ph) -> (d_nl, r)``.
-    ``n_ph``: size of the ``ph`` it reads; ``res_labels``: failure message of each residual.
+    ``fun(t, x, u, p, wg, ph) -> (out, res, A, b)`` with ``out = [nl; pre]`` (``n_nl`` values:
+    the nonlinear solutions, then the unknowns computed ahead);
+    ``fwd(t, x, u, p, wg, ph, z, seed_x, seed_u, d_ph) -> (d_out, r)``.
+    ``n_ph``: size of the ``ph`` it reads; ``size``: the block's; ``label``: its singular-matrix
+    message; ``res_labels``: failure message of each residual.
     """
 
     fun: ca.Function

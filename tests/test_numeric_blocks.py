@@ -224,3 +224,25 @@ def test_numeric_block_between_nonlinear_blocks(tmp_path):
     for fmu, _vr, _cb in me.values():
         fmu.terminate()
         fmu.freeInstance()
+
+
+def test_fold_odd_even_halves_the_trigonometry_and_keeps_values():
+    import casadi as ca
+
+    from cosim.compiler.sxopt import fold_odd_even
+    q, dq = ca.SX.sym("q", 3), ca.SX.sym("dq", 3)
+    M = ca.vertcat(*[ca.cos(q[i] - q[j]) for i in range(3) for j in range(3) if i != j])
+    c = ca.vertcat(*[ca.sin(q[i] - q[j]) * dq[j] ** 2 for i in range(3) for j in range(3) if i != j])
+    f = ca.Function("f", [q, dq], [M, c, ca.fmax(q[0], 0.1) + 2])
+    g = fold_odd_even(f)
+
+    def n_trig(fun):
+        return sum(fun.instruction_id(k) in (ca.OP_COS, ca.OP_SIN) for k in range(fun.n_instructions()))
+
+    assert (n_trig(f), n_trig(g)) == (12, 6)
+    rng = np.random.default_rng(5)
+    for _ in range(5):
+        args = rng.uniform(-3, 3, 3), rng.uniform(-2, 2, 3)
+        for a, b in zip(f(*args), g(*args)):
+            # cos is even and sin odd: equal up to the last bit with glibc; 1e-15 allows other libms
+            np.testing.assert_allclose(np.array(b), np.array(a), rtol=1e-15, atol=1e-15)

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import casadi as ca
 
 from cosim.compiler.causalize import newton_solver
+from cosim.compiler.sxopt import fold_odd_even
 
 __all__ = ["Stage", "Staged", "build_stages"]
 
@@ -125,10 +126,10 @@ class _Builder:
         done = set(self.pre)
         ahead = [j for j in range(self.z_sx.numel()) if j not in done and self.level[j] < k]
         z_ahead = ca.vertcat(*[self.z_sx[j] for j in ahead]) if ahead else ca.SX(0, 1)
-        # common subexpressions merged (q_i - q_j of M and of c): sin and cos of one argument
-        # then compile to one sincos call
+        # common subexpressions merged (q_i - q_j of M and of c), and cos(q_j - q_i),
+        # sin(q_j - q_i) taken from cos(q_i - q_j), sin(q_i - q_j): half the trigonometry
         outputs = ca.cse([block.matrix, block.rhs, z_ahead])
-        fab = ca.Function(f"linear{k}", [ca.vertcat(*self.known_sx, *self.ph_sx)], outputs)
+        fab = fold_odd_even(ca.Function(f"linear{k}", [ca.vertcat(*self.known_sx, *self.ph_sx)], outputs))
         a_mx, b_mx, pre_mx = (ca.densify(v) for v in fab(ca.vertcat(*self.known_mx, *self.vals)))
         out = ca.vertcat(*self.nl, pre_mx)
         res = ca.vertcat(*self.res) if self.res else ca.MX(0, 1)

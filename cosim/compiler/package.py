@@ -27,11 +27,12 @@ __all__ = ["build_embedded", "C_DIR", "CFLAGS", "NUMERIC_MIN"]
 
 # Linear blocks of at least this many unknowns are solved numerically at run time (dense LU in
 # the generated code), smaller ones symbolically. Measured on the synthetic arm (bench/scaling.py,
-# CPU s, symbolic / numeric): build 0.77 / 0.56 (n = 4), 1.29 / 0.70 (6), 2.25 / 0.96 (8),
-# 4.07 / 1.15 (10), 8.43 / 1.58 (12); 1000 CS steps 0.0120 / 0.0132, 0.0155 / 0.0185,
-# 0.0233 / 0.0233, 0.0308 / 0.0324, 0.0428 / 0.0404. Below 8 the symbolic solve runs 10-20 %
-# faster and builds in about a second; from 8 on it runs no faster and its build explodes.
-NUMERIC_MIN = 8
+# CPU s, symbolic / numeric): build 0.74 / 0.68 (n = 4), 0.94 / 0.69 (5), 1.27 / 0.76 (6),
+# 1.76 / 0.94 (7), 2.13 / 1.11 (8); 1000 CS steps 0.0126 / 0.0132, 0.0144 / 0.0145,
+# 0.0173 / 0.0168, 0.0221 / 0.0185, 0.0237 / 0.0215. Up to 5 unknowns the symbolic solve runs
+# as fast or faster; from 6 on the numeric one runs faster and builds faster (the symbolic
+# build grows as n^5 beyond 8: 40 s at n = 16).
+NUMERIC_MIN = 6
 
 C_DIR = Path(__file__).resolve().parent / "c"
 CFLAGS = ["-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-std=c99", "-Wall", "-Wno-unused-variable",

@@ -2,15 +2,18 @@
 
 1. Build time of each FMU, stage by stage: front end (parse + flatten), causalization, and the
    whole build (CasADi code generation, gcc, zip).
-2. Master overhead: wall time of the ej1_tracking closed loop (plant + controller + table, 1.5 s
+2. Compiler scaling on a synthetic n-link arm (``bench/scaling.py``): build time and step cost
+   for n = 4, 8, 16, 24 and the growth exponent of the build time.
+3. Master overhead: wall time of the ej1_tracking closed loop (plant + controller + table, 1.5 s
    at 1 ms) divided by fmpy.simulate_fmu's wall time for the same plant FMU alone over the same
    horizon and step, driven by an input table (goal: at most 2.0). Best of 5 runs each.
-3. The same closed loop in a bare C loop over the same FMUs (``bare_loop.c``): the floor for the
+4. The same closed loop in a bare C loop over the same FMUs (``bare_loop.c``): the floor for the
    master's per-step cost.
 4. The stable inversions (bench/flexible_inversion.py) and the FLEXARM end-effector inversion at
    N = 4 000 and 64 000 (bench/end_effector.py).
 """
 
+import os
 import tempfile
 import time
 
@@ -18,6 +21,12 @@ from cosim.compiler import build, default_models
 from cosim.compiler.causalize import causalize
 from cosim.compiler.frontend import flatten_class
 from cosim.compiler.library import parse_library
+
+
+def _cpu():
+    """CPU time of this process and its finished children (gcc)."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
 
 
 def _timed(fun, *args, **kwargs):
@@ -29,13 +38,16 @@ def _timed(fun, *args, **kwargs):
 def main():
     tree, t_parse = _timed(parse_library)
     print(f"parse library: {t_parse:.3f} s")
-    print(f"{'model':40s} {'flatten s':>10s} {'causalize s':>12s} {'build s':>9s} {'build/flatten':>14s}")
+    print(f"{'model':45s} {'flatten s':>10s} {'causalize s':>12s} {'build s':>9s} {'build CPU s':>12s} "
+          f"{'build/flatten':>14s}  (goal: build < 2 s)")
     with tempfile.TemporaryDirectory() as out:
         for name in default_models():
             flat, t_flat = _timed(flatten_class, tree, name)
             _, t_caus = _timed(causalize, flat)
+            cpu = _cpu()
             _, t_build = _timed(build, [name], out_dir=out)
-            print(f"{name:40s} {t_flat:10.3f} {t_caus:12.3f} {t_build:9.3f} {t_build / t_flat:14.1f}")
+            cpu = _cpu() - cpu
+            print(f"{name:45s} {t_flat:10.3f} {t_caus:12.3f} {t_build:9.3f} {cpu:12.3f} {t_build / t_flat:14.1f}")
 
 
 def _best(fun, repeat=5):
@@ -103,8 +115,10 @@ def bare_loop_against_master(name="ej1_tracking"):
 if __name__ == "__main__":
     import end_effector
     import flexible_inversion
+    import scaling
 
     main()
+    scaling.main()
     master_overhead()
     bare_loop_against_master()
     print()

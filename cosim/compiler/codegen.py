@@ -5,10 +5,13 @@ from pathlib import Path
 
 import casadi as ca
 
+from cosim.compiler.driver import driver_header, driver_source
+
 __all__ = ["model_functions", "write_functions", "write_config", "DEFAULT_TOLERANCE", "NL_RESIDUAL_TOL"]
 
 DEFAULT_TOLERANCE = 1e-8
 NL_RESIDUAL_TOL = 1e-8
+FWD_O0_BYTES = 150_000
 
 
 def model_functions(flat, explicit):
@@ -29,7 +32,7 @@ def model_functions(flat, explicit):
     dict of str to casadi.Function
     """
     e = explicit
-    m_init = ca.Function("m_init", [flat.p], [flat.pc_values, flat.x_start], ["p"], ["pc", "x0c"])
+    m_init = _m_init(flat)
     n_p = e.p.numel() + e.pc.numel()
     pr = ca.MX.sym("p_all", n_p)
     p_in, pc_in = (pr[: e.p.numel()], pr[e.p.numel():]) if n_p else (e.p, e.pc)
@@ -39,11 +42,16 @@ def model_functions(flat, explicit):
                         ["t", "x", "u", "p", "wg"], ["dx", "w", "res"])
     seed_x, seed_u = ca.MX.sym("seed_x", e.x.shape), ca.MX.sym("seed_u", e.u.shape)
     dx, w, _ = m_ode(*outer)
-    d_dx = ca.jtimes(dx, ca.vertcat(e.x, e.u), ca.vertcat(seed_x, seed_u))
-    d_w = ca.jtimes(w, ca.vertcat(e.x, e.u), ca.vertcat(seed_x, seed_u))
+    # one forward sweep for both outputs (two sweeps would repeat the nominal evaluation)
+    d_all = ca.jtimes(ca.vertcat(dx, w), ca.vertcat(e.x, e.u), ca.vertcat(seed_x, seed_u))
+    d_dx, d_w = d_all[:dx.numel()], d_all[dx.numel():]
     m_fwd = ca.Function("m_fwd", outer + [seed_x, seed_u], [d_dx, d_w],
                         ["t", "x", "u", "p", "wg", "seed_x", "seed_u"], ["d_dx", "d_w"])
     return {"m_init": m_init, "m_ode": m_ode, "m_fwd": m_fwd}
+
+
+def _m_init(flat):
+    return ca.Function("m_init", [flat.p], [flat.pc_values, flat.x_start], ["p"], ["pc", "x0c"])
 
 
 def _c_double(value):
@@ -54,7 +62,7 @@ def _c_string(text):
     return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
-def _config_header(flat, guid, n_res):
+def _config_header(flat, guid, labels):
     reals = flat.real_variables()
     starts = ", ".join(_c_double(v.start) for v in reals) or "0.0"
     names = ", ".join(_c_string(v.name) for v in reals) or '""'
@@ -72,7 +80,7 @@ def _config_header(flat, guid, n_res):
 #define NW {len(flat.algebraics)}
 #define NP {len(flat.parameters)}
 #define NPC {len(flat.calculated)}
-#define NRES {n_res}
+#define NRES {len(labels)}
 #define NINT {len(ints)}
 #define NBOOL {len(bools)}
 #define DEFAULT_TOLERANCE {DEFAULT_TOLERANCE!r}
@@ -85,21 +93,55 @@ static const int BOOL_VALUES[] = {{{", ".join(str(int(bool(v.start))) for v in b
 #define NASSERT {len(flat.asserts)}
 static const int ASSERT_W[] = {{{assert_w}}};  /* index in w of each assert's indicator */
 static const char *const ASSERT_MESSAGES[] = {{{assert_msgs}}};
+/* for each entry of m_ode's res: the block it belongs to and what failed */
+static const char *const RES_BLOCK_TEXT[] = {{{", ".join(_c_string(t) for t in labels) or '""'}}};
 #endif
 """
 
 
-def write_functions(flat, explicit, directory):
-    """Generate ``model_funcs.c/.h`` (CasADi) into ``directory``; return the C file."""
-    cg = ca.CodeGenerator("model_funcs.c", {"with_header": True})
-    for fun in model_functions(flat, explicit).values():
-        cg.add(fun)
+def write_functions(flat, explicit, directory, staged=None):
+    """Generate the model's C into ``directory``; return {C file: gcc optimisation flag}.
+
+    Without numeric linear blocks: ``model_funcs.c/.h`` (CasADi: ``m_init``, ``m_ode``) and
+    ``model_fwd.c/.h`` (``m_fwd``, at -O0 when above FWD_O0_BYTES: directional derivatives are
+    not on the stepping path, and gcc -O2 takes seconds on a large forward sweep). With them
+    (``staged``, a :class:`cosim.compiler.staging.Staged`): the stage functions in
+    ``model_cas.c/.h`` (CasADi) and the driver ``model_funcs.c/.h`` (the dense LU is a wrapper source).
+    """
+    directory = Path(directory)
+    if staged is None:
+        funs = model_functions(flat, explicit)
+        for name, keys in (("model_funcs", ("m_init", "m_ode")), ("model_fwd", ("m_fwd",))):
+            cg = ca.CodeGenerator(name + ".c", {"with_header": True})
+            for key in keys:
+                cg.add(funs[key])
+            cg.generate(str(directory) + "/")
+        header = directory / "model_funcs.h"
+        header.write_text(header.read_text() + '\n#include "model_fwd.h"\n')
+        big = (directory / "model_fwd.c").stat().st_size > FWD_O0_BYTES
+        return {directory / "model_funcs.c": "-O2", directory / "model_fwd.c": "-O0" if big else "-O2"}
+    # work values in w[] rather than C locals: gcc's register allocation on thousands of locals
+    # live across the sin/cos calls of a mass matrix grows far faster than the code; with that,
+    # -O1 compiles 3x faster than -O2 and runs as fast (bench/scaling.py)
+    cg = ca.CodeGenerator("model_cas.c", {"with_header": True, "avoid_stack": True})
+    cg.add(_m_init(flat))
+    for st in staged.stages:
+        cg.add(st.fun)
+        cg.add(st.fwd)
+    cg.add(staged.final)
+    cg.add(staged.final_fwd)
     cg.generate(str(directory) + "/")
-    return Path(directory) / "model_funcs.c"
+    (directory / "model_funcs.h").write_text(driver_header())
+    (directory / "model_funcs.c").write_text(driver_source(staged, flat.class_name))
+    # the dense LU (c/dense_lu.c) is one of the wrapper sources every FMU compiles
+    return {directory / name: "-O1" for name in ("model_funcs.c", "model_cas.c")}
 
 
-def write_config(flat, explicit, guid, directory):
-    """Write ``model_config.h``, the per-model header of the generic wrapper."""
+def write_config(flat, explicit, guid, directory, labels=None):
+    """Write ``model_config.h``, the per-model header of the generic wrapper.
+
+    ``labels``: the failure message of each residual entry (default: the explicit model's).
+    """
     path = Path(directory) / "model_config.h"
-    path.write_text(_config_header(flat, guid, explicit.res.numel()))
+    path.write_text(_config_header(flat, guid, explicit.residual_labels() if labels is None else labels))
     return path

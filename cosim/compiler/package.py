@@ -20,9 +20,19 @@ from cosim.compiler.causalize import causalize
 from cosim.compiler.codegen import write_config, write_functions
 from cosim.compiler.frontend import flatten_class
 from cosim.compiler.model_description import model_description_xml
+from cosim.compiler.staging import build_stages
 from cosim.errors import BackendUnavailableError, BuildError
 
-__all__ = ["build_embedded", "source_files", "C_DIR", "CFLAGS", "PLATFORMS"]
+__all__ = ["build_embedded", "WRAPPER_SOURCES", "C_DIR", "CFLAGS", "PLATFORMS", "NUMERIC_MIN"]
+
+# Linear blocks of at least this many unknowns are solved numerically at run time (dense LU in
+# the generated code), smaller ones symbolically. Measured on the synthetic arm (bench/scaling.py,
+# CPU s, symbolic / numeric): build 0.74 / 0.68 (n = 4), 0.94 / 0.69 (5), 1.27 / 0.76 (6),
+# 1.76 / 0.94 (7), 2.13 / 1.11 (8); 1000 CS steps 0.0126 / 0.0132, 0.0144 / 0.0145,
+# 0.0173 / 0.0168, 0.0221 / 0.0185, 0.0237 / 0.0215. Up to 5 unknowns the symbolic solve runs
+# as fast or faster; from 6 on the numeric one runs faster and builds faster (the symbolic
+# build grows as n^5 beyond 8: 40 s at n = 16).
+NUMERIC_MIN = 6
 
 C_DIR = Path(__file__).resolve().parent / "c"
 CFLAGS = ["-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-std=c99", "-Wall", "-Wno-unused-variable",
@@ -38,12 +48,7 @@ def _guid(flat, generated_c):
     return "{" + str(uuid.UUID(digest.hexdigest()[:32])) + "}"
 
 
-WRAPPER_SOURCES = sorted(p.name for p in C_DIR.glob("*.c"))
-
-
-def source_files():
-    """The C files of every FMU, in compile order: the generic wrapper, then the model's."""
-    return WRAPPER_SOURCES + ["model_funcs.c"]
+WRAPPER_SOURCES = sorted(p.name for p in C_DIR.glob("*.c"))  # the generic wrapper, the dense LU included
 
 
 # FMI 2.0 platform folder -> (compiler, flags, binary suffix, Debian package of the compiler)
@@ -55,20 +60,38 @@ PLATFORMS = {
                                          "-Wno-unused-but-set-variable", "-Wno-misleading-indentation",
                                          "-D__USE_MINGW_ANSI_STDIO=1", "-static-libgcc"], ".dll", "gcc-mingw-w64-x86-64"),
 }
+_LINK_FLAGS = ("-shared", "-static-libgcc")
 
 
-def _compile(sources_dir, binary, platform="linux64"):
+def _compile(sources_dir, binary, files, platform="linux64"):
+    """Compile ``files`` ({name: optimisation flag}) for ``platform`` and link the binary: one
+    compiler call per optimisation flag (the platform's flags with -O2 replaced)."""
     compiler, flags, _suffix, package = PLATFORMS[platform]
     flags = CFLAGS if flags is None else flags
     if shutil.which(compiler) is None:
         raise BackendUnavailableError(f"'{compiler}' is not on PATH: the {platform} binary cannot be built "
                                       f"(Debian package {package})")
     binary.parent.mkdir(parents=True, exist_ok=True)
-    cmd = [compiler, *flags, f"-I{sources_dir}", *(str(sources_dir / name) for name in source_files()),
-           "-o", str(binary), "-lm"]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
+    groups = {}
+    for name, opt in files.items():
+        groups.setdefault(opt, []).append(str(sources_dir / name))
+    options = {opt: [opt if f == "-O2" else f for f in flags] for opt in groups}
+    if len(groups) == 1:
+        ((opt, paths),) = groups.items()
+        _run([compiler, *options[opt], f"-I{sources_dir}", *paths, "-o", str(binary), "-lm"])
+        return
+    with tempfile.TemporaryDirectory(prefix="cosim_obj_") as obj_dir:
+        for opt, paths in groups.items():
+            _run([compiler, *(f for f in options[opt] if f not in _LINK_FLAGS), f"-I{sources_dir}", "-c", *paths],
+                 cwd=obj_dir)
+        objects = sorted(str(p) for p in Path(obj_dir).glob("*.o"))
+        _run([compiler, *(f for f in flags if f in _LINK_FLAGS), *objects, "-o", str(binary), "-lm"])
+
+
+def _run(cmd, cwd=None):
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=cwd)
     if proc.returncode != 0:
-        raise BuildError(f"{compiler} failed ({' '.join(cmd)}):\n{proc.stderr[-4000:]}")
+        raise BuildError(f"{cmd[0]} failed ({' '.join(cmd)}):\n{proc.stderr[-4000:]}")
 
 
 def _documentation(flat):
@@ -102,7 +125,7 @@ def _zip(staging, target):
             tmp.unlink()
 
 
-def build_embedded(class_name, out_dir, tree, platforms=("linux64",)):
+def build_embedded(class_name, out_dir, tree, platforms=("linux64",), numeric_min=NUMERIC_MIN):
     """Compile one class to ``out_dir/<modelIdentifier>.fmu`` with pymoca + CasADi + gcc.
 
     Parameters
@@ -113,6 +136,9 @@ def build_embedded(class_name, out_dir, tree, platforms=("linux64",)):
         Parsed library (:func:`cosim.compiler.library.parse_library`).
     platforms : sequence of str
         Binaries to include, keys of :data:`PLATFORMS` (win64: cross-compiled with mingw-w64).
+    numeric_min : int or None
+        Linear blocks of at least this many unknowns are solved numerically at run time;
+        None solves all symbolically.
 
     Returns
     -------
@@ -120,25 +146,29 @@ def build_embedded(class_name, out_dir, tree, platforms=("linux64",)):
         The FMU.
     """
     flat = flatten_class(tree, class_name)
-    explicit = causalize(flat)
+    explicit = causalize(flat, numeric_min)
+    staged = build_stages(flat, explicit) if explicit.numeric_blocks else None
+    labels = staged.residual_labels() if staged else explicit.residual_labels()
     mid = flat.model_identifier
     with tempfile.TemporaryDirectory(prefix=f"cosim_{mid}_") as tmp:
         staging = Path(tmp) / "fmu"
         sources = staging / "sources"
         sources.mkdir(parents=True)
-        guid = _guid(flat, write_functions(flat, explicit, sources).read_text())
-        write_config(flat, explicit, guid, sources)
+        generated = write_functions(flat, explicit, sources, staged)
+        guid = _guid(flat, "".join(path.read_text() for path in generated))
+        write_config(flat, explicit, guid, sources, labels)
         for name in WRAPPER_SOURCES + sorted(p.name for p in C_DIR.glob("*.h")):
             shutil.copy(C_DIR / name, sources)
         for header in (C_DIR / "include").glob("*.h"):
             shutil.copy(header, sources)
+        files = {**dict.fromkeys(WRAPPER_SOURCES, "-O2"), **{path.name: opt for path, opt in generated.items()}}
         for platform in platforms:
             if platform not in PLATFORMS:
                 raise BuildError(f"unknown platform '{platform}'; choose from {', '.join(PLATFORMS)}")
-            _compile(sources, staging / "binaries" / platform / f"{mid}{PLATFORMS[platform][2]}", platform)
+            _compile(sources, staging / "binaries" / platform / f"{mid}{PLATFORMS[platform][2]}", files, platform)
         ode = ca.Function("ode_split", [explicit.t, explicit.x, explicit.u, explicit.p, explicit.pc,
                                         explicit.wg], [explicit.dx, explicit.w])
-        xml = model_description_xml(flat, ode, guid, source_files())
+        xml = model_description_xml(flat, ode, guid, list(files))
         (staging / "modelDescription.xml").write_text(xml)
         (staging / "documentation").mkdir()
         (staging / "documentation" / "index.html").write_text(_documentation(flat))

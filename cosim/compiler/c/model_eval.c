@@ -81,7 +81,11 @@ int eval_ode(Inst *c, double t, const double *x, const double *u, double *dx, do
 /* what a non-zero eval_ode code means */
 const char *eval_error(const Inst *c, int rc) {
     if (rc == EVAL_ASSERT) return ASSERT_MESSAGES[c->assert_failed];
-    if (rc == 2) return "a nonlinear equation block did not converge";
+    if (rc == 2) { /* the block whose residual failed (RES_BLOCK_TEXT of model_config.h) */
+        for (int i = 0; i < NRES; i++)
+            if (!(fabs(c->resid[i]) <= NL_RESIDUAL_TOL)) return RES_BLOCK_TEXT[i];
+        return "an equation block could not be solved";
+    }
     if (rc == 1) return "derivatives or outputs are NaN or Inf";
     return "the model evaluation failed";
 }

@@ -21,6 +21,7 @@ from cosim.compiler import build, default_models
 from cosim.compiler.causalize import causalize
 from cosim.compiler.frontend import flatten_class
 from cosim.compiler.library import parse_library
+from cosim.fmus import FMUS
 
 
 def _cpu():
@@ -65,11 +66,11 @@ def master_overhead():
     scenario = load_scenario("ej1_tracking")
     table = plan_scenario(scenario)
     sim = scenario["simulation"]
-    system = _system(scenario, table, "fmus")
+    system = _system(scenario, table, FMUS)
     plant = system.components["plant"].path
 
     def closed_loop():
-        with _system(scenario, table, "fmus") as sys_:
+        with _system(scenario, table, FMUS) as sys_:
             simulate(sys_, 0.0, sim["stop"], sim["step"], progress=False)
 
     inp = np.zeros(len(table), dtype=[("time", float), ("tau", float)])
@@ -98,11 +99,11 @@ def bare_loop_against_master(name="ej1_tracking"):
     table = plan_scenario(scenario)
     sim = scenario["simulation"]
     steps = int(round((sim["stop"] - sim.get("start", 0.0)) / sim["step"]))
-    with _system(scenario, table, "fmus") as system:
+    with _system(scenario, table, FMUS) as system:
         t_bare, finals = bare_loop(system, table, steps, sim["step"], repeat=10)
     runs = []
     for _ in range(5):
-        with _system(scenario, table, "fmus") as system:
+        with _system(scenario, table, FMUS) as system:
             runs.append(simulate(system, sim.get("start", 0.0), sim["stop"], sim["step"], progress=False))
     t_master = min(r.wall_time_s for r in runs)
     worst = max(abs(runs[0].data[k][-1] - v) for k, v in finals.items())

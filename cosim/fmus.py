@@ -1,19 +1,24 @@
 """Where a component's FMU lives: a path given by the scenario, or the Modelica class built into
-``fmus/`` on first use. Sits below the master's users (runner, planners, exchange), so none of
-them has to import another for it."""
+``fmus/``, and rebuilt whenever it no longer matches its source. Sits below the master's users
+(runner, planners, exchange), so none of them has to import another for it."""
 
+import sys
 from pathlib import Path
 
 from cosim.errors import ScenarioError
 
-__all__ = ["fmu_path", "REPO", "FMUS"]
+__all__ = ["fmu_path", "model_fmu", "REPO", "FMUS"]
 
 REPO = Path(__file__).resolve().parents[1]
 FMUS = REPO / "fmus"
 
 
-def fmu_path(settings, fmu_dir=FMUS):
-    """The FMU of a component: ``fmu`` (a path) or ``model`` (built into ``fmu_dir`` when missing).
+def fmu_path(settings, fmu_dir=FMUS, roots=None):
+    """The FMU of a component: ``fmu`` (a path) or ``model`` (built into ``fmu_dir``).
+
+    A ``model`` FMU is built when it is missing and rebuilt when it no longer matches its
+    Modelica source or the compiler (:func:`cosim.compiler.provenance.staleness`), saying so on
+    stderr: a stale FMU is never run.
 
     Parameters
     ----------
@@ -21,6 +26,8 @@ def fmu_path(settings, fmu_dir=FMUS):
         The component's scenario table (``fmu`` or ``model``).
     fmu_dir : path-like
         Folder of the built FMUs (default ``fmus/`` of the repository).
+    roots : sequence of path-like, optional
+        The Modelica library roots (default: the FlexArms library).
 
     Returns
     -------
@@ -31,9 +38,29 @@ def fmu_path(settings, fmu_dir=FMUS):
         return path if path.is_absolute() else REPO / path
     if "model" not in settings:
         raise ScenarioError("a component needs 'model' (a Modelica class) or 'fmu' (a path)")
-    path = Path(fmu_dir) / (settings["model"].replace(".", "_") + ".fmu")
-    if not path.is_file():
-        from cosim.compiler import build
+    return model_fmu(settings["model"], fmu_dir, roots)
 
-        build([settings["model"]], out_dir=fmu_dir)
+
+def model_fmu(class_name, fmu_dir=FMUS, roots=None):
+    """``fmu_dir/<modelIdentifier>.fmu`` of ``class_name``, built or rebuilt as it needs to be."""
+    from cosim.compiler import build
+    from cosim.compiler.library import DEFAULT_LIBRARY
+    from cosim.compiler.provenance import read_record, staleness
+
+    roots = tuple(roots or (DEFAULT_LIBRARY,))
+    path = Path(fmu_dir) / (class_name.replace(".", "_") + ".fmu")
+    if path.is_file():
+        reason = staleness(path, class_name, roots, _flatten)
+        if reason is None:
+            return path
+        print(f"rebuilding {path}: {reason}", file=sys.stderr)
+    backend = (read_record(path) or {}).get("backend", "auto") if path.is_file() else "auto"
+    build([class_name], out_dir=fmu_dir, roots=roots, compiler="omc" if backend == "omc" else "auto")
     return path
+
+
+def _flatten(class_name, roots):
+    from cosim.compiler.frontend import flatten_class
+    from cosim.compiler.library import parse_library
+
+    return flatten_class(parse_library(roots), class_name)

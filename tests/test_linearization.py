@@ -17,6 +17,7 @@ from cosim.analysis.delta_star import delta_star
 from cosim.analysis.lie import AnalysisError, affine_system, theorem1
 from cosim.analysis.linearizing import case_study_numbers, linearize, step1
 from cosim.analysis.table1 import analyse, main
+from cosim.fmus import model_fmu
 
 # Table 1 as printed: type -> (model, r_i, mu_i, dynamic feedback needed, closed-loop integrators)
 PRINTED = {
@@ -212,23 +213,10 @@ def test_controller_file_is_up_to_date():
 CONTROLLER = "FlexArms.Control.HybridPlanarLinearizing"
 
 
-def _fresh_fmu(class_name):
-    """fmus/<id>.fmu, rebuilt when older than its .mo source (what `cosim run` would use)."""
-    from cosim.compiler import build
-    from cosim.fmus import FMUS
-
-    path = FMUS / (class_name.replace(".", "_") + ".fmu")
-    source = Path(__file__).resolve().parents[1] / "modelica" / (class_name.replace(".", "/") + ".mo")
-    if not path.is_file() or path.stat().st_mtime < source.stat().st_mtime:
-        build([class_name], out_dir=FMUS)
-    return path
-
-
 @pytest.fixture(scope="module")
 def hybrid(tmp_path_factory):
     from cosim.runner import run_scenario
 
-    _fresh_fmu(CONTROLLER)
     results = tmp_path_factory.mktemp("hybrid")
     metrics = run_scenario("hybrid_linearizing", results=results)
     return results / "hybrid_linearizing", metrics
@@ -237,7 +225,7 @@ def hybrid(tmp_path_factory):
 def test_controller_fmu_passes_fmpy_validation():
     from fmpy.validation import validate_fmu
 
-    assert validate_fmu(str(_fresh_fmu(CONTROLLER))) == []
+    assert validate_fmu(str(model_fmu(CONTROLLER))) == []
 
 
 def test_exact_model_tracks_both_outputs_below_1e_6(hybrid):
@@ -253,7 +241,6 @@ def test_model_mismatch_is_seen(tmp_path):
     # 5 % stiffer joint in the plant only: the linearization is no longer exact -> errors far above 1e-6
     from cosim.runner import run_scenario
 
-    _fresh_fmu(CONTROLLER)
     m = run_scenario("hybrid_linearizing", results=tmp_path,
                      overrides={"variants": {}, "components.plant.parameters": {"K": 21.0}})
     assert m["complete"] and m["max_tracking_error"] > 1e-5
@@ -317,7 +304,7 @@ def test_singular_point_stops_the_master_cleanly(hybrid, tmp_path):
 def test_table1_models_compile_and_validate(name):
     from fmpy.validation import validate_fmu
 
-    assert validate_fmu(str(_fresh_fmu(f"FlexArms.ElasticJoint.Table1.{name}"))) == []
+    assert validate_fmu(str(model_fmu(f"FlexArms.ElasticJoint.Table1.{name}"))) == []
 
 
 @pytest.mark.parametrize("name", ["SingleLink", "Cylindric", "Polar", "Planar", "HybridPolar", "Anthropomorphic"])
@@ -329,7 +316,7 @@ def test_table1_fmus_conserve_energy(name):
     nq = s.n // 2
     P = dict(zip(s.param_names, s.p_values))
     starts = {f"dq[{i + 1}]": 0.5 + 0.3 * i for i in range(nq)}
-    r = simulate_fmu(str(_fresh_fmu(f"FlexArms.ElasticJoint.Table1.{name}")), fmi_type="ModelExchange",
+    r = simulate_fmu(str(model_fmu(f"FlexArms.ElasticJoint.Table1.{name}")), fmi_type="ModelExchange",
                      stop_time=1.0, output_interval=1e-2, relative_tolerance=1e-12, start_values=starts,
                      output=s.state_names)
     T, U = _energies(name, s.x[:nq], s.x[nq:], P)

@@ -35,7 +35,8 @@ def parse_library(roots=(DEFAULT_LIBRARY,)):
     -------
     pymoca.ast.Tree
         The merged tree; ``within`` clauses place each file's classes. Its ``source_spans``
-        maps each class name to ``(file, start, end)`` of its text.
+        maps each class name to ``(file, start, end)`` of its text, ``library_roots`` holds
+        ``roots``.
 
     Raises
     ------
@@ -45,6 +46,7 @@ def parse_library(roots=(DEFAULT_LIBRARY,)):
     """
     tree = ast.Tree()
     tree.source_spans = {}
+    tree.library_roots = tuple(Path(r) for r in roots)
     for path in _mo_files(roots):
         try:
             parsed = pm_parser.parse_file(path)

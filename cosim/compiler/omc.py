@@ -1,10 +1,13 @@
 """Second backend: OpenModelica through OMPython (used when ``omc`` is on PATH)."""
 
+import json
 import os
 import shutil
 import tempfile
+import zipfile
 from pathlib import Path
 
+from cosim.compiler.provenance import RECORD, build_record
 from cosim.errors import BackendUnavailableError, BuildError
 
 __all__ = ["omc_available", "build_omc"]
@@ -46,5 +49,7 @@ def build_omc(class_name, out_dir, roots):
         target = out_dir / f"{mid}.fmu"
         tmp_target = target.with_name(target.name + ".part")
         shutil.copy(result, tmp_target)
+        with zipfile.ZipFile(tmp_target, "a") as zf:  # what it was built from (cosim.compiler.provenance)
+            zf.writestr(RECORD, json.dumps(build_record(class_name, roots, None, backend="omc"), indent=1))
         os.replace(tmp_target, target)
     return target

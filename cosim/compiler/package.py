@@ -5,6 +5,7 @@ no file behind (the archive is written next to its final name, then renamed).
 """
 
 import hashlib
+import json
 import html
 import os
 import shutil
@@ -20,6 +21,7 @@ from cosim.compiler.causalize import causalize
 from cosim.compiler.codegen import write_config, write_functions
 from cosim.compiler.frontend import flatten_class
 from cosim.compiler.model_description import model_description_xml
+from cosim.compiler.provenance import RECORD, build_record
 from cosim.compiler.staging import build_stages
 from cosim.errors import BackendUnavailableError, BuildError
 
@@ -172,6 +174,9 @@ def build_embedded(class_name, out_dir, tree, platforms=("linux64",), numeric_mi
         (staging / "modelDescription.xml").write_text(xml)
         (staging / "documentation").mkdir()
         (staging / "documentation" / "index.html").write_text(_documentation(flat))
+        record = build_record(class_name, getattr(tree, "library_roots", ()), flat, backend="casadi")
+        (staging / RECORD).parent.mkdir(parents=True, exist_ok=True)
+        (staging / RECORD).write_text(json.dumps(record, indent=1))
         out_dir = Path(out_dir)
         out_dir.mkdir(parents=True, exist_ok=True)
         target = out_dir / f"{mid}.fmu"

@@ -2,7 +2,7 @@
 
 Every FMU the embedded compiler builds carries ``resources/cosim_build.json``:
 
-- ``class``: the Modelica class;
+- ``class``: the Modelica class; ``backend``: the compiler that built it (casadi or omc);
 - ``compiler``: a digest of the compiler itself (this package's compiler sources, C wrapper
   included, and the pymoca and CasADi versions): a changed compiler rebuilds everything;
 - ``library``: a digest of every ``.mo`` file of the library roots it was built from (cheap to
@@ -15,8 +15,10 @@ Every FMU the embedded compiler builds carries ``resources/cosim_build.json``:
 unchanged case costs a few milliseconds), the flattened class only when the library changed.
 """
 
+import functools
 import hashlib
 import json
+import os
 import zipfile
 from importlib import metadata
 from pathlib import Path
@@ -38,8 +40,10 @@ def _files_digest(paths, root):
     return digest.hexdigest()
 
 
+@functools.lru_cache(maxsize=1)
 def compiler_digest():
-    """Digest of the compiler's own sources and of the pymoca and CasADi versions."""
+    """Digest of the compiler's own sources and of the pymoca and CasADi versions (once per
+    process: the compiler does not change under a running program)."""
     sources = [p for p in COMPILER_DIR.rglob("*") if p.is_file() and p.suffix in (".py", ".c", ".h")]
     versions = "|".join(f"{name}={metadata.version(name)}" for name in ("pymoca", "casadi"))
     return hashlib.sha256((versions + _files_digest(sources, COMPILER_DIR)).encode()).hexdigest()
@@ -70,10 +74,11 @@ def flat_digest(flat):
     return digest.hexdigest()
 
 
-def build_record(class_name, roots, flat):
-    """The record written into an FMU built from ``class_name`` of the library ``roots``."""
-    return {"class": class_name, "compiler": compiler_digest(), "library": library_digest(roots),
-            "flat": flat_digest(flat) if flat is not None else None}
+def build_record(class_name, roots, flat, backend):
+    """The record written into an FMU built from ``class_name`` of the library ``roots`` by
+    ``backend`` ('casadi' or 'omc'; ``flat`` None when the class was not flattened here)."""
+    return {"class": class_name, "backend": backend, "compiler": compiler_digest(),
+            "library": library_digest(roots), "flat": flat_digest(flat) if flat is not None else None}
 
 
 def read_record(fmu):
@@ -107,5 +112,21 @@ def staleness(fmu, class_name, roots, flatten):
     if record.get("library") == library_digest(roots):
         return None
     if record.get("flat") and record["flat"] == flat_digest(flatten(class_name, roots)):
+        _rewrite_record(fmu, dict(record, library=library_digest(roots)))  # flatten once per edit
         return None
     return "its Modelica source changed since it was built"
+
+
+def _rewrite_record(fmu, record):
+    """Replace the FMU's build record (a copy of the archive renamed over it)."""
+    fmu = Path(fmu)
+    tmp = fmu.with_name(fmu.name + ".part")
+    try:
+        with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as dst:
+            for item in src.infolist():
+                data = json.dumps(record, indent=1).encode() if item.filename == RECORD else src.read(item)
+                dst.writestr(item, data)
+        os.replace(tmp, fmu)
+    finally:
+        if tmp.exists():
+            tmp.unlink()

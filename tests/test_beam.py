@@ -132,7 +132,11 @@ def test_modelica_parameters_serializable_and_consistent():
     assert params["J0"] == ARM.total_inertia
     assert params["omega"] == modes.omega.tolist()
     assert params["dphi0"] == modes.dphi0.tolist()
-    assert params["phiL"] == modes.phi_l.tolist()
+    # phiL is the tip-angle gain phi_i(l) / l of eq. (8), as the model's y_tip uses it
+    np.testing.assert_allclose(params["phiL"], modes.phi(np.array([ARM.length]))[:, 0] / ARM.length, rtol=1e-12)
+    clamped = modelica_parameters(ARM, frame="clamped", n_modes=2)
+    np.testing.assert_allclose(clamped["phiL"], beam_modes(ARM, n_modes=2, boundary="clamped").phi_l / ARM.length,
+                               rtol=1e-12)
     for frame in ("clamped", "kwon_book"):
         p = modelica_parameters(ARM, frame=frame, n_modes=2)
         assert np.shape(p["M"]) == (3, 3) and len(p["B"]) == 3

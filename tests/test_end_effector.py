@@ -262,13 +262,17 @@ def test_figures_5_and_6_and_the_report_are_written(runs):
     assert all(p.stat().st_size > 10_000 for p in paths)
 
 
-def test_drawn_forearm_tip_is_the_model_tip_angle():
-    """Fig. 6's mode shapes meet the model at the tip: phi_i(l2) / l2 = phiL_i."""
+def test_drawn_forearm_tip_is_the_model_tip_angle(params):
+    """Fig. 6 draws w(x) = phi(x)^T delta with the fit's unscaled mode shapes; they meet the model
+    at the tip, phi_i(l2) / l2 = phiL_i, to the 6 digits the model prints (5e-6)."""
     from cosim.reports.flexarm import _plant_parameters, forearm_shapes
 
-    _, l2, phiL = _plant_parameters()
-    np.testing.assert_allclose(forearm_shapes(np.array([0.0, l2]), l2, phiL)[:, 1] / l2, phiL, rtol=1e-12)
-    np.testing.assert_allclose(forearm_shapes(np.array([0.0]), l2, phiL)[:, 0], 0.0, atol=1e-12)
+    _, l2, dphi0 = _plant_parameters()
+    np.testing.assert_allclose(forearm_shapes(np.array([0.0, l2]), l2, dphi0)[:, 1] / l2, params["phiL"],
+                               rtol=0, atol=5e-6 + 1e-12)
+    np.testing.assert_allclose(forearm_shapes(np.array([0.0]), l2, dphi0)[:, 0], 0.0, atol=1e-12)
+    with pytest.raises(ValueError, match="l2 = 0.8 m"):
+        forearm_shapes(np.array([0.0]), 0.8, dphi0)
 
 
 # ---- bad input ----------------------------------------------------------------------------------

@@ -6,7 +6,7 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from scipy.linalg import eigh
 
-from cosim.beam import fit_deluca
+from cosim.beam import beam_modes, fit_deluca
 import cosim.beam.modelica_data as modelica_data
 from cosim.beam.modelica_data import ARMS, EXAMPLES_DIR, stale_examples
 
@@ -217,6 +217,35 @@ def test_example_check_finds_a_changed_solution(monkeypatch, tmp_path):
     assert set(stale) == {f"{name}.mo" for name in ARMS}
     assert all(reason.startswith("line ") and "!=" in reason for reason in stale["DeLucaOneLink.mo"])
     assert stale_examples(tmp_path) == {f"{name}.mo": ["missing"] for name in ARMS}
+
+
+def test_deluca_tip_angle_is_eq_8_of_the_beam_solver(library_fmus):
+    """y_tip of the FMU = theta + sum phi_j(l) / l delta_j (De Luca 2000, eq. 8), the gains
+    phi_j(l) / l evaluated here from the beam solver's mode shapes (not the model's phiL), on a
+    forced run. The generated file holds 12 digits, so 1e-10 of the deflection term; the bug
+    of phiL = phi_j(l) (no division by l) left 0.3 of it."""
+    modes = beam_modes(fit_deluca().beam, n_modes=3, boundary="hub")
+    gain = modes.phi(np.array([modes.beam.length]))[:, 0] / modes.beam.length
+    delta = [f"delta[{j}]" for j in (1, 2, 3)]
+    res = simulate_fmu(str(library_fmus["FlexArms.Examples.DeLucaOneLink"]), fmi_type="CoSimulation",
+                       stop_time=0.5, step_size=H, output_interval=H, input=input_table(_torque1, H, 0.5, ["tau"]),
+                       output=["theta", "y_tip"] + delta)
+    deflection = np.stack([res[d] for d in delta], axis=1) @ gain
+    err = np.max(np.abs(res["y_tip"] - res["theta"] - deflection))
+    print(f"DeLucaOneLink: phi_j(l)/l = {gain}; max |y_tip - eq. 8| = {err:.1e} "
+          f"(deflection term peak {np.max(np.abs(deflection)):.1e} rad)")
+    assert np.max(np.abs(deflection)) > 1e-4 and err <= 1e-10 * np.max(np.abs(deflection))
+
+
+def test_forearm_tip_gains_are_the_fits(library_fmus):
+    """TwoLinkFlexForearm's hand-typed phiL = phi_i(l2) / l2 of fit_deluca's hub modes, signs
+    matched to its dphi0, to the 6 digits the model prints (half a unit of the last: 5e-6)."""
+    p = _params(library_fmus["FlexArms.FlexibleLink.TwoLinkFlexForearm"])
+    modes = beam_modes(fit_deluca().beam, n_modes=2, boundary="hub")
+    assert p["l2"] == modes.beam.length
+    gain = np.sign(p["dphi0"] * modes.dphi0) * modes.phi(np.array([p["l2"]]))[:, 0] / p["l2"]
+    print(f"TwoLinkFlexForearm phiL = {p['phiL']}, fit {gain}")
+    np.testing.assert_allclose(p["phiL"], gain, rtol=0, atol=5e-6 + 1e-12)
 
 
 def _outputs_from_states(name, p, x):

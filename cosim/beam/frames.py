@@ -195,7 +195,8 @@ def modelica_parameters(beam, *, frame, n_modes):
         Always ``n`` (int), ``l`` (m), ``J0`` (kg m^2), ``omega`` (rad/s, list: the modal
         frequencies of ``K``), ``M``, ``K``, ``D`` (nested lists), ``B``, ``C_tip``, ``C_joint``
         (lists).  ``"pinned"`` adds ``dphi0`` and ``phiL`` (eqs. 8, 12); ``"clamped"`` adds
-        ``m_theta_delta`` and ``phiL``; ``"kwon_book"`` adds ``M_rf`` and ``dphi0``.
+        ``m_theta_delta`` and ``phiL``; ``"kwon_book"`` adds ``M_rf`` and ``dphi0``.  ``phiL`` is
+        the tip-angle gain ``phi_i(l) / l`` of eq. (8), i.e. ``C_tip[1:]`` (not ``phi_i(l)``).
     """
     model = modal_model(beam, frame=frame, n_modes=n_modes)
     modes = model.modes
@@ -204,9 +205,9 @@ def modelica_parameters(beam, *, frame, n_modes):
            "D": model.D.tolist(), "B": model.B.tolist(), "C_tip": model.c_tip.tolist(),
            "C_joint": model.c_joint.tolist()}
     if frame == "pinned":
-        out.update(dphi0=modes.dphi0.tolist(), phiL=modes.phi_l.tolist())
+        out.update(dphi0=modes.dphi0.tolist(), phiL=model.c_tip[1:].tolist())
     elif frame == "clamped":
-        out.update(m_theta_delta=model.M[0, 1:].tolist(), phiL=modes.phi_l.tolist())
+        out.update(m_theta_delta=model.M[0, 1:].tolist(), phiL=model.c_tip[1:].tolist())
     else:
         out.update(M_rf=model.M[0, 1:].tolist(), dphi0=modes.dphi0.tolist())
     return out

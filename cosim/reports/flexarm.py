@@ -2,12 +2,11 @@
 ``flexarm_end_effector`` and the report of issue 13 (convergence, precharge / discharge peaks,
 tracking errors of the variants).
 
-Fig. 6 draws the forearm from the beam's mode shapes (:func:`cosim.beam.fit_deluca`, the fit the
-model's phiL comes from), each scaled so that phi_i(l) / l is the model's phiL_i exactly; a
-point x of the forearm is p = l1 (c1, s1) + x (c12, s12) + w(x) (-s12, c12), w = sum phi_i delta_i
-(the model's Documentation). The scale is 0.7 = 1/l2 in magnitude: the model's phiL equals the
-fit's phi_i(l), not phi_i(l)/l as its description says; the drawing follows the model (its
-y_tip), so the drawn tip lies on the model's tip angle.
+Fig. 6 draws the forearm from the beam's mode shapes phi_i(x) (:func:`cosim.beam.fit_deluca`, the
+fit the model's phiL = phi_i(l2) / l2 comes from), signs matched to the model's dphi0; a point x of
+the forearm is p = l1 (c1, s1) + x (c12, s12) + w(x) (-s12, c12), w = sum phi_i(x) delta_i (the
+model's Documentation), so the drawn tip lies on the model's tip angle y_tip = theta2 + phiL delta
+(tested to the 6 digits the model prints).
 """
 
 import json
@@ -30,17 +29,27 @@ def _plant_parameters():
     from cosim.planner.flexible_link import fmu_parameters, parameter_array
 
     values = fmu_parameters(fmu_path({"model": "FlexArms.FlexibleLink.TwoLinkFlexForearm"}))
-    return values["l1"], values["l2"], parameter_array(values, "phiL", (2,))
+    return values["l1"], values["l2"], parameter_array(values, "dphi0", (2,))
 
 
-def forearm_shapes(x, l2, phiL):
-    """Mode shapes phi_i(x) (2, len x) of the fitted forearm, signs and scale matched to phiL."""
+def forearm_shapes(x, l2, dphi0):
+    """Mode shapes phi_i(x) (2, len x) of the fitted forearm (hub modes of
+    :func:`cosim.beam.fit_deluca`), signs matched to the model's ``dphi0``; w(x) = phi(x)^T delta.
+
+    Raises
+    ------
+    ValueError
+        When ``l2`` is not the fitted forearm's length (the shapes would not be the model's).
+    """
     from cosim.beam import fit_deluca
     from cosim.beam.modes import beam_modes
 
-    modes = beam_modes(fit_deluca().beam, n_modes=len(phiL), boundary="hub")
-    scale = np.asarray(phiL) * l2 / modes.phi_l
-    return modes.phi(np.asarray(x) * modes.beam.length / l2) * scale[:, None]
+    modes = beam_modes(fit_deluca().beam, n_modes=len(dphi0), boundary="hub")
+    if abs(l2 - modes.beam.length) > 1e-12:
+        raise ValueError(f"TwoLinkFlexForearm: l2 = {l2} m, but its mode shapes are those of the "
+                         f"{modes.beam.length} m forearm of fit_deluca")
+    sign = np.sign(np.asarray(dphi0) * modes.dphi0)
+    return modes.phi(np.asarray(x)) * sign[:, None]
 
 
 def _fig5(d, out):
@@ -58,9 +67,9 @@ def _fig6(d, out):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    l1, l2, phiL = _plant_parameters()
+    l1, l2, dphi0 = _plant_parameters()
     x = np.linspace(0.0, l2, 50)
-    phi = forearm_shapes(x, l2, phiL)
+    phi = forearm_shapes(x, l2, dphi0)
     idx = np.searchsorted(d["time"], INSTANTS - 1e-9)
     fig, (ax, ax_w) = plt.subplots(1, 2, figsize=(11, 5.2), gridspec_kw={"width_ratios": [1.2, 1]})
     colors = plt.cm.viridis(np.linspace(0, 1, len(idx)))

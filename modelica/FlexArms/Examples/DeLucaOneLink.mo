@@ -6,7 +6,7 @@ model DeLucaOneLink "De Luca (2000) one-link arm (FLEXARM forearm), pinned frame
     J0 = 0.3038,
     omega = {29.6409266866, 90.4458241783, 169.13895024},
     dphi0 = {-5.70062528886, 10.589922272, -15.4134898452},
-    phiL = {1.13868151968, 0.766033306809, 0.277585604081});
+    phiL = {1.62668788526, 1.09433329544, 0.396550862973});
   annotation(
     experiment(StopTime=2, Interval=0.001, Tolerance=1e-8),
     Documentation(info="<html><p>De Luca (2000), section 5.1: J0 = 0.3038 kg m^2, omega = 4.7175, 14.3949, 26.9193 Hz; beam of fit_deluca() (linear density 2.0825 kg/m, l = 0.7 m).</p><p>Beam: length 0.7 m, density

@@ -9,7 +9,7 @@ model TwoLinkFlexForearm "FLEXARM: rigid first link, flexible forearm with two m
   parameter Real h2 = 0.126 "coupling l1 * integral(rho phi_2) (with the tip body) of link 1 with mode 2";
   parameter Real h3 = 0.195 "l1 times the first moment of the forearm about the elbow";
   parameter Real dphi0[2] = {5.74, 11.64} "phi_i'(0): hub slopes of the forearm modes";
-  parameter Real phiL[2] = {-1.13868, 0.76603} "phi_i(l2)/l2 for the forearm tip angle (from cosim.beam.fit_deluca, signs matched to dphi0)";
+  parameter Real phiL[2] = {-1.62669, 1.09433} "phi_i(l2)/l2 for the forearm tip angle (from cosim.beam.fit_deluca, signs matched to dphi0)";
   parameter FlexArms.Units.AngularVelocity omega[2] = {2*3.141592653589793*4.716, 2*3.141592653589793*14.395} "forearm eigenfrequencies (4.716, 14.395 Hz)";
   parameter Real zeta[2](each unit = "1") = {0.07, 0.03} "modal damping ratios";
   input FlexArms.Units.Torque tau[2] "motor torques at the shoulder and the elbow";
@@ -62,6 +62,7 @@ not reach them. The published 4.716 and 14.395 Hz are indeed the forearm's hub-m
 M(q), so the undamped model conserves q'^T M q'/2 + sum omega_i^2 delta_i^2/2 (tested). Cross-check
 with the fitted forearm beam (cosim.beam.fit_deluca): J0 = 0.3038 against J2tot = 0.303, |phi_i'(0)| =
 5.70, 10.59 against 5.74, 11.64, l1 S1 = 0.181 against h3 = 0.195. phiL is not published; it comes
-from that fit.</p>
+from that fit: phi_i(l)/l of its hub modes (the c_tip of cosim.beam.pinned_frame), 6 digits, signs
+matched to dphi0 (tested).</p>
 </html>"));
 end TwoLinkFlexForearm;

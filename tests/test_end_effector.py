@@ -47,16 +47,25 @@ def solution(arm, path):
 
 
 def test_reduced_equation_is_the_issue_model(arm, params):
-    """A = I + J2 dphi0 phiL^T (det 1.72, not symmetric), D = 2 zeta omega, K = omega^2; the zero
-    dynamics +39.9 +- 22.6j, -42.9 +- 12.0j 1/s (non-minimum phase); Z least at w = 0 (7.2e6)."""
+    """A = I + J2 dphi0 phiL^T (not symmetric), D = 2 zeta omega, K = omega^2; det A = 1 + J2
+    phiL . dphi0 = 2.03 (the issue's 1.72 was on phiL = phi_i(l), 0.7 times the tip gain phi_i(l)/l);
+    the zero dynamics, the roots of det(A s^2 + D s + K) here, are real: -72.1, -25.4, +31.9, +60.6
+    1/s (non-minimum phase; the issue's +39.9 +- 22.6j, -42.9 +- 12.0j likewise); Z least at w = 0
+    (7.2e6: Z(0) = K does not depend on phiL)."""
     p = params
-    np.testing.assert_allclose(arm.A, np.eye(2) + p["J2"] * np.outer(p["dphi0"], p["phiL"]), rtol=1e-12, atol=1e-12)
+    A = np.eye(2) + p["J2"] * np.outer(p["dphi0"], p["phiL"])
+    np.testing.assert_allclose(arm.A, A, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(arm.D, np.diag(2 * p["zeta"] * p["omega"]), rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(arm.K, np.diag(p["omega"] ** 2), rtol=1e-12, atol=1e-9)
-    assert np.linalg.det(arm.A) == pytest.approx(1.72, abs=0.005)
+    assert np.linalg.det(arm.A) == pytest.approx(1 + p["J2"] * p["phiL"] @ p["dphi0"], rel=1e-12)
+    assert np.linalg.det(arm.A) == pytest.approx(2.03, abs=0.005)
     lam = np.sort_complex(arm.zero_dynamics)
     print(f"zero dynamics: {np.round(lam, 2)}; det A = {np.linalg.det(arm.A):.4f}")
-    np.testing.assert_allclose(lam, [-42.9 - 12.0j, -42.9 + 12.0j, 39.9 - 22.6j, 39.9 + 22.6j], atol=0.06)
+    P = [[np.polynomial.Polynomial([np.diag(p["omega"] ** 2)[i, j], np.diag(2 * p["zeta"] * p["omega"])[i, j], A[i, j]])
+          for j in range(2)] for i in range(2)]
+    roots = np.sort_complex((P[0][0] * P[1][1] - P[0][1] * P[1][0]).roots())
+    np.testing.assert_allclose(lam, roots, rtol=1e-9)
+    np.testing.assert_allclose(lam, [-72.15, -25.38, 31.87, 60.62], atol=0.06)
     w = np.linspace(0, 2000, 20001)
     det = np.abs(np.linalg.det(arm.impedance(w)))
     assert np.argmin(det) == 0 and det[0] == pytest.approx(7.18e6, rel=1e-3)
@@ -64,15 +73,17 @@ def test_reduced_equation_is_the_issue_model(arm, params):
 
 @pytest.mark.parametrize("T, ratio", [(2.0, 0.0071), (1.0, 0.025), (0.5, 0.087)])
 def test_fixed_point_converges_at_the_issue_rates(arm, T, ratio):
-    """Update below 1e-10 within 8 iterations (T = 2 s: 8.4e-3, 4.1e-5, 2.9e-7, 2.1e-9, 1.5e-11);
-    the contraction ratio of the last updates as measured by the prototype (+-15 %)."""
+    """Update below 1e-10 within 8 iterations (T = 2 s: 8.2e-3, 4.3e-5, 3.2e-7, 2.4e-9, 1.8e-11);
+    the contraction ratio of the last updates as measured by the prototype (+-15 %); this model
+    (phiL = phi_i(l)/l) gives 0.0076, 0.028, 0.096, the prototype's (phiL = phi_i(l)) 0.0071, 0.025,
+    0.087 and T = 2 s history 8.4e-3, 4.1e-5, 2.9e-7, 2.1e-9, 1.5e-11."""
     result = invert_periodic(arm, OutputPath([0, 0], [HALF_PI, HALF_PI], T, 2.0 - T / 2), (0.0, 4.0), 4000)
     h = result.history
     print(f"T = {T} s: update history {', '.join(f'{u:.2g}' for u in h)}")
     assert h[-1] < 1e-10 and (len(h) <= 8 or T < 2.0)
     assert h[-1] / h[-2] == pytest.approx(ratio, rel=0.15)
     if T == 2.0:
-        np.testing.assert_allclose(h, [8.4e-3, 4.1e-5, 2.9e-7, 2.1e-9, 1.5e-11], rtol=0.03)
+        np.testing.assert_allclose(h, [8.17e-3, 4.26e-5, 3.22e-7, 2.43e-9, 1.85e-11], rtol=0.03)
 
 
 # ---- the independent check: solve_bvp on the full model, written again here ------------------
@@ -120,7 +131,10 @@ def _bvp_solution(p, path):
                            for j in range(4)])
     lam, V = np.linalg.eig(np.block([[np.zeros((2, 2)), np.eye(2)], [Jac]]))
     Vi, stable = np.linalg.inv(V), lam.real < 0
-    i_s, i_u = np.flatnonzero(stable)[0], np.flatnonzero(~stable)[0]  # one of each conjugate pair
+    # "no stable component" as 2 real conditions, whether the eigenvalues are real or complex
+    # pairs: the row space of the (real) spectral projector on the stable / unstable subspace
+    rows = lambda keep: np.linalg.svd((V[:, keep] @ Vi[keep]).real)[2][:2]  # noqa: E731
+    R_s, R_u = rows(stable), rows(~stable)
 
     def fun(s, Y):
         out = np.empty_like(Y)
@@ -131,8 +145,7 @@ def _bvp_solution(p, path):
         return out
 
     def bc(ya, yb):
-        a, b = Vi[i_s] @ ya[:4], Vi[i_u] @ yb[4:]
-        return np.concatenate([[a.real, a.imag], ya[4:] - yb[:4], [b.real, b.imag]])
+        return np.concatenate([R_s @ ya[:4], ya[4:] - yb[:4], R_u @ yb[4:]])
 
     s = np.linspace(0, 1, 201)
     sol = solve_bvp(fun, bc, s, np.zeros((8, s.size)), tol=1e-8, max_nodes=100_000)
@@ -177,17 +190,18 @@ def test_inversion_matches_an_independent_boundary_value_solve(params, path, sol
 
 
 def test_peaks_precharge_and_discharge(solution):
-    """Peaks 3.38 / 1.41 N m on the prototype's 1 ms grid; precharge 40 % / 42 %, discharge 13 % /
-    30 % of the in-motion peak. Here the peak is the supremum (the one-sided limit at t = 2+,
-    3.66 N m for tau1; the 1 ms grid's first sample after the jump, t = 2.001 s, has 3.38): the tau1
-    percentages fall by the ratio 3.38/3.66, within 3 points of the issue's."""
+    """Precharge 40 % / 42 %, discharge 13 % / 30 % of the in-motion peak (the prototype's, within 3
+    points). The peak here is the supremum: tau1 3.204 N m, the one-sided limit at t = 2+ (the 1 ms
+    grid's first sample after the jump, t = 2.001 s, has 2.969, so the grid percentages of tau1 are
+    3.204/2.969 higher), tau2 1.375 N m. The prototype's 3.38 / 1.41 N m (1 ms grid) were on phiL =
+    phi_i(l), 0.7 times the tip gain phi_i(l)/l of this model."""
     pk = solution.peaks()
     print("in-motion peaks (N m): " + ", ".join(f"tau{i + 1} {v:.3f}" for i, v in enumerate(pk["motion"])))
     for key, issue in (("precharge", (40, 42)), ("discharge", (13, 30))):
         print(f"{key}: " + ", ".join(f"tau{i + 1} {100 * v:.1f} % (issue {n} %)" for i, (v, n) in enumerate(zip(pk[key], issue))))
         np.testing.assert_allclose(100 * pk[key], issue, atol=3.0)
-    np.testing.assert_allclose(pk["motion"], [3.657, 1.413], rtol=2e-3)
-    assert abs(solution.torque(np.array([2.001]))[0, 0]) == pytest.approx(3.38, abs=0.01)
+    np.testing.assert_allclose(pk["motion"], [3.204, 1.375], rtol=2e-3)
+    assert abs(solution.torque(np.array([2.001]))[0, 0]) == pytest.approx(2.969, abs=0.01)
 
 
 def test_table_torque_is_the_mean_over_each_sample():
@@ -284,7 +298,7 @@ def test_path_not_at_rest_at_the_window_edges(arm):
 
 def test_window_too_short_for_the_precharge():
     scenario = load_scenario("flexarm_end_effector")
-    scenario.settings["planner"]["t0"] = 0.1  # 0.1 s before the motion: e^(-39.9 x 0.1) = 2 %
+    scenario.settings["planner"]["t0"] = 0.1  # 0.1 s before the motion: e^(-31.9 x 0.1) = 4 %
     with pytest.raises(PlannerError, match=r"too short for the precharge.*\(cut 1e-06\)"):
         plan_scenario(scenario)
 

@@ -111,17 +111,29 @@ def plots(results=RESULTS, out=None):
     return [_fig5(d, out), _fig6(d, out)]
 
 
+def _grid_peaks(result, h):
+    """In-motion peak |tau| per joint on the table grid t = k h, and where it is."""
+    p = result.path
+    t = result.time[0] + h * np.arange(int(round((result.time[-1] - result.time[0]) / h)) + 1)
+    t = t[(t > p.t0) & (t < p.t0 + p.T)]
+    tau = np.abs(result.torque(t))
+    k = np.argmax(tau, axis=1)
+    return tau[np.arange(len(k)), k], t[k]
+
+
 def _report_lines(results):
     from cosim.planner.end_effector_plans import inversion
     from cosim.scenario import load_scenario
 
     lines = ["FLEXARM end-effector tracking (De Luca 2000, section 5.2):"]
-    result, _, _ = inversion(load_scenario(SCENARIO), FMUS)
+    result, _, h = inversion(load_scenario(SCENARIO), FMUS)
     lines.append("  update history: " + ", ".join(f"{u:.2g}" for u in result.history))
     pk = result.peaks()
     lines.append("  in-motion peaks: " + ", ".join(f"tau{i + 1} {v:.3f} N m" for i, v in enumerate(pk["motion"])))
-    lines.append("  (the peak is the supremum, the one-sided limit after a jump included; the prototype took it "
-                 "on the 1 ms grid, tau1 3.38 N m at t = 2.001 s, so its tau1 percentages are 3.66/3.38 higher)")
+    grid, at = _grid_peaks(result, h)
+    lines.append(f"  (the peak is the supremum, the one-sided limit after a jump included; on the {1e3 * h:g} ms "
+                 "grid, as the prototype took it: " + ", ".join(f"tau{i + 1} {v:.3f} N m at t = {s:.3f} s"
+                                                                for i, (v, s) in enumerate(zip(grid, at))) + ")")
     for key, issue in ISSUE_PERCENT.items():
         lines.append(f"  {key} peak: " + ", ".join(f"tau{i + 1} {100 * v:.1f} % (issue {n} %)"
                                                    for i, (v, n) in enumerate(zip(pk[key], issue))))

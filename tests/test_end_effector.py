@@ -309,6 +309,8 @@ def test_no_convergence_is_a_named_error_with_the_history():
     with pytest.raises(ConvergenceError, match="did not converge.*update history") as err:
         inversion(scenario, FMUS)
     h = err.value.history
+    # it contracts slowly (ratio 0.34) rather than diverging: below 1e-10 only after 22 iterations
+    # (23 on the prototype's phiL = phi_i(l)), so the default limit of 20 is what it hits
     print(f"T = 0.2 s: {len(h)} iterations, last update {h[-1]:.2e}, ratio {h[-1] / h[-2]:.3f}")
     assert len(h) == 20 and h[-1] > 1e-10
 

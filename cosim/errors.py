@@ -21,6 +21,7 @@ __all__ = [
     "FmuError",
     "UnsupportedFmuError",
     "SimulationTerminated",
+    "ResultTooLargeError",
     "ScenarioError",
     "PlannerError",
     "ConvergenceError",
@@ -143,6 +144,11 @@ class SimulationTerminated(CosimError):
         self.component, self.time = component, time
         super().__init__(f"FMU '{component}' requested terminateSimulation ({where}) at t = {time:.9g}: "
                          "the run ends there")
+
+
+class ResultTooLargeError(CosimError):
+    """A run would record more rows than fit in memory or on disk: refused before anything runs
+    (steps, rows, bytes needed and available named)."""
 
 
 class ScenarioError(CosimError):

@@ -15,11 +15,13 @@ import numpy as np
 
 from cosim.errors import CosimError, FmuError, SimulationTerminated, UnsupportedFmuError
 from cosim.master.ports import Port
-from cosim.traces.io import to_structured
+from cosim.master.native import run_native, why_not
+from cosim.master.recording import Grid, Recorder, check_result_size
 
-__all__ = ["simulate", "RunResult", "time_grid", "check_step_sizes", "ALGORITHMS"]
+__all__ = ["simulate", "RunResult", "time_grid", "check_step_sizes", "ALGORITHMS", "ENGINES"]
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
+ENGINES = ("native", "python")
 
 
 @dataclass
@@ -28,15 +30,22 @@ class RunResult:
 
     ``strings`` is the change log of String outputs: (time, signal, value) at the first row and
     whenever the value changes. ``error`` says why a run is not ``complete`` (an FMU error, a
-    discarded step, or an FMU's terminateSimulation with its time).
+    discarded step, or an FMU's terminateSimulation with its time). ``data`` is None when the rows
+    went to a sink. ``engine`` is the engine that ran ('native' or 'python'); ``engine_note`` says
+    why the Python engine ran when native was asked for. ``loop_time_s``: the stepping loop alone
+    (after initialization and the first row).
     """
 
-    data: np.ndarray
+    data: np.ndarray | None
     complete: bool
     error: str | None
     steps: int
     wall_time_s: float
     strings: list = field(default_factory=list)
+    engine: str = "python"
+    engine_note: str | None = None
+    loop_time_s: float = 0.0
+    rows: int = 0
 
 
 def time_grid(t0, t_stop, h):
@@ -80,36 +89,17 @@ def _ports(system):
     return ports
 
 
-class _Recorder:
-    """Numeric rows (float64) at every communication point, and a change log of String values."""
-
-    def __init__(self, system, ports, n_rows):
-        self.names = ["time"]
-        self.parts = []
-        for name, port in ports.items():
-            self.names += [f"{name}.{o}" for o in port.out_names]
-            self.parts.append(port.outputs)
-        for name, table in system.tables.items():
-            self.names += [f"{name}.{c}" for c in table.columns]
-            self.parts.append(table.values)
-        self.string_ports = [(name, port) for name, port in ports.items() if port.string_names]
-        self.strings, self._last = [], {}
-        self.rows = np.zeros((n_rows, len(self.names)))
-        self.n = 0
-
-    def sample(self, t):
-        self.rows[self.n, 0] = t
-        self.rows[self.n, 1:] = np.concatenate(self.parts) if self.parts else []
-        self.n += 1
-        for name, port in self.string_ports:  # empty unless an FMU publishes String values
-            for var, value in zip(port.string_names, port.strings):
-                signal = f"{name}.{var}"
-                if self._last.get(signal) != value:
-                    self._last[signal] = value
-                    self.strings.append((t, signal, value))
-
-    def result(self):
-        return to_structured(self.names, [self.rows[: self.n, i] for i in range(len(self.names))])
+def _recorder(system, ports, sink):
+    """The Recorder of a run: time, every port's outputs, every table's columns."""
+    names, parts = ["time"], []
+    for name, port in ports.items():
+        names += [f"{name}.{o}" for o in port.out_names]
+        parts.append(port.outputs)
+    for name, table in system.tables.items():
+        names += [f"{name}.{c}" for c in table.columns]
+        parts.append(table.values)
+    string_ports = [(name, port) for name, port in ports.items() if port.string_names]
+    return Recorder(names, parts, string_ports, sink)
 
 
 class _Progress:
@@ -212,7 +202,39 @@ def check_step_sizes(system, grid, step):
     return fixed
 
 
-def simulate(system, start_time, stop_time, step, algorithm="gauss-seidel", progress=True):
+def _check_plan(algorithm, engine, output_interval):
+    if algorithm not in ALGORITHMS:
+        raise CosimError(f"unknown algorithm '{algorithm}'; choose one of {', '.join(ALGORITHMS)}")
+    if engine not in ENGINES:
+        raise CosimError(f"unknown engine '{engine}'; choose one of {', '.join(ENGINES)}")
+    if isinstance(output_interval, bool) or not isinstance(output_interval, int) or output_interval < 1:
+        raise CosimError(f"output_interval must be a whole number of base steps >= 1 (got {output_interval!r})")
+
+
+def _python_loop(system, ports, recorder, grid, fixed, algorithm, interval, bar):
+    """Base steps 0 .. n-1 in Python (the reference implementation); returns the steps done."""
+    n, k = grid.n_steps, 0
+    try:
+        for k in range(n):
+            stop = _step(system, ports, k, grid[k], grid[k + 1], grid.t_stop, algorithm, fixed)
+            t = grid[k + 1]
+            for table in system.tables.values():
+                table.update(t)
+            if (k + 1) % interval == 0 or k + 1 == n or stop is not None:
+                recorder.sample(t)
+            bar.update(t)
+            if stop is not None:
+                stop.steps_done = k + 1
+                raise stop
+    except (FmuError, SimulationTerminated) as exc:
+        if not hasattr(exc, "steps_done"):
+            exc.steps_done = k
+        raise
+    return n
+
+
+def simulate(system, start_time, stop_time, step, algorithm="gauss-seidel", progress=True, engine="native",
+             output_interval=1, sink=None):
     """Run an opened :class:`~cosim.master.system.System`.
 
     Parameters
@@ -224,45 +246,54 @@ def simulate(system, start_time, stop_time, step, algorithm="gauss-seidel", prog
     algorithm : {'gauss-seidel', 'jacobi'}
     progress : bool
         Show a progress line on an interactive terminal for runs longer than 2 s.
+    engine : {'native', 'python'}
+        'native': the C stepping loop (:mod:`cosim.master.native`) where it applies (Co-Simulation
+        FMUs without String variables), else the Python loop, which the result says
+        (``engine``, ``engine_note``). Both give the same trace bit for bit.
+    output_interval : int
+        Record the row at t0, every ``output_interval``-th base step and at the stop time.
+    sink : object with ``write(matrix)``, optional
+        Receives the rows in chunks while the run goes (``data`` is then None); without one the
+        rows are kept in memory.
 
     Returns
     -------
     RunResult
         On an FMU error, a discarded step or an FMU's terminateSimulation: the rows recorded so
-        far (up to the last communication point every component reached), ``complete=False`` and
-        the reason.
+        far, ``complete=False`` and the reason.
 
     Raises
     ------
     UnsupportedFmuError
         Before anything runs: a fixed-step Co-Simulation FMU would get unequal steps.
+    ResultTooLargeError
+        Before anything runs: the recorded rows would not fit in memory (or on the sink's disk).
     """
-    if algorithm not in ALGORITHMS:
-        raise CosimError(f"unknown algorithm '{algorithm}'; choose one of {', '.join(ALGORITHMS)}")
-    grid = time_grid(start_time, stop_time, step)
+    _check_plan(algorithm, engine, output_interval)
+    grid = Grid(start_time, stop_time, step)
     fixed = check_step_sizes(system, grid, step)
-    begin = wall.perf_counter()
     ports = _ports(system)
+    recorder = _recorder(system, ports, sink)
+    check_result_size(grid.n_steps, output_interval, len(recorder.names),
+                      in_memory=sink is None or getattr(sink, "in_memory", False), folder=getattr(sink, "folder", None))
+    note = why_not(system, ports) if engine == "native" else None
+    engine = "python" if note else engine
+    begin = wall.perf_counter()
     for name, comp in system.components.items():
         system.slaves[name].initialize(comp.start_values, start_time)
-    recorder = _Recorder(system, ports, len(grid))
     bar = _Progress(start_time, stop_time, progress)
-    error, k = None, 0
+    error, k, loop_begin = None, 0, begin
     try:
         _propagate(system, ports, start_time)
         recorder.sample(start_time)
-        for k in range(len(grid) - 1):
-            stop = _step(system, ports, k, grid[k], grid[k + 1], stop_time, algorithm, fixed)
-            for table in system.tables.values():
-                table.update(grid[k + 1])
-            recorder.sample(grid[k + 1])
-            bar.update(grid[k + 1])
-            if stop is not None:
-                k += 1
-                raise stop
-        k = len(grid) - 1
+        loop_begin = wall.perf_counter()
+        run = run_native if engine == "native" else _python_loop
+        k = run(system, ports, recorder, grid, fixed, algorithm, output_interval, bar)
     except (FmuError, SimulationTerminated) as exc:
-        error = str(exc)
+        error, k = str(exc), getattr(exc, "steps_done", k)
     finally:
         bar.close()
-    return RunResult(recorder.result(), error is None, error, k, wall.perf_counter() - begin, recorder.strings)
+    end = wall.perf_counter()
+    rows = recorder.total + recorder.n
+    return RunResult(recorder.result(), error is None, error, k, end - begin, recorder.strings, engine, note,
+                     end - loop_begin, rows)

@@ -91,7 +91,8 @@ def _run(args):
         return 0
     status = 0
     for name in _scenarios(args):
-        metrics = run_scenario(name, results=getattr(args, "results", None) or RESULTS)
+        metrics = run_scenario(name, results=getattr(args, "results", None) or RESULTS,
+                               engine=getattr(args, "engine", None))
         _print_metrics(name, metrics)
         for run, error in _incomplete(name, metrics):
             print(f"cosim run: {run} did not complete: {error}", file=sys.stderr)
@@ -234,6 +235,8 @@ def _parser():
         if name == "run":
             cmd.add_argument("--results", help="results folder (default: results/ of the repository)")
             cmd.add_argument("--step", type=float, help="base step of an SSP run (default: from the SSD)")
+            cmd.add_argument("--engine", choices=("native", "python"),
+                             help="stepping loop (default: [simulation] engine, else native where it applies)")
         cmd.set_defaults(func=func)
     regress = sub.add_parser("regress", help="run and compare every scenario")
     regress.set_defaults(func=_regress, scenario=None)

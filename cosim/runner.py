@@ -14,9 +14,9 @@ from cosim.master.system import Component
 from cosim.master.table import TableSource
 from cosim.scenario import REPO, check_keys, load_scenario
 from cosim.traces.compare import compare_traces, plot_comparison
-from cosim.traces.dymola_mat import write_dymola_mat
 from cosim.traces.io import atomic_path, read_csv, to_structured, write_csv, write_strings
 from cosim.traces.metrics import compute_metrics
+from cosim.traces.stream import ResultFiles
 
 __all__ = ["run_scenario", "plan_scenario", "compare_scenario", "bless_scenario", "RESULTS", "REFERENCES"]
 
@@ -83,15 +83,23 @@ def _system(scenario, table, fmu_dir):
     return System(components, tables, scenario["connections"], scenario["simulation"].get("order"))
 
 
-def _simulate(scenario, fmu_dir):
+def _simulate(scenario, fmu_dir, folder, engine=None):
+    """Plan and co-simulate; result.csv and result.mat are written into ``folder`` as the run goes."""
     table = plan_scenario(scenario, fmu_dir)
     sim = scenario["simulation"]
-    with _system(scenario, table, fmu_dir) as system:
-        run = simulate(system, sim.get("start", 0.0), sim["stop"], sim["step"],
-                       sim.get("algorithm", "gauss-seidel"))
-        held = {t.name: t.time for t in system.tables.values() if t.interpolation == "hold"}
+    files = ResultFiles(folder, keep="metrics" in scenario.settings)
+    try:
+        with _system(scenario, table, fmu_dir) as system:
+            run = simulate(system, sim.get("start", 0.0), sim["stop"], sim["step"],
+                           sim.get("algorithm", "gauss-seidel"), engine=engine or sim.get("engine", "native"),
+                           output_interval=sim.get("output_interval", 1), sink=files)
+            held = {t.name: t.time for t in system.tables.values() if t.interpolation == "hold"}
+        files.commit()
+    finally:
+        files.discard()
     metrics = {}
     if "metrics" in scenario.settings:
+        run.data = files.data()
         try:
             metrics = compute_metrics(run.data, scenario["metrics"], run, held)
         except ScenarioError:
@@ -101,22 +109,24 @@ def _simulate(scenario, fmu_dir):
     metrics["complete"] = run.complete
     if run.error:
         metrics["error"] = run.error
+    metrics["engine"] = run.engine
+    if run.engine_note:
+        metrics["engine_note"] = f"the native engine does not apply: {run.engine_note}"
     return table, run, metrics
 
 
 def _write(folder, table, run, metrics):
+    """The files besides result.csv / result.mat (written by the run itself)."""
     folder.mkdir(parents=True, exist_ok=True)
     if table is not None:
         write_csv(folder / "feedforward.csv", table)
-    write_csv(folder / "result.csv", run.data)
-    write_dymola_mat(folder / "result.mat", run.data)
     if run.strings:
         write_strings(folder / "strings.csv", run.strings)
     with atomic_path(folder / "metrics.json") as tmp:
         tmp.write_text(json.dumps(metrics, indent=2) + "\n")
 
 
-def run_scenario(name, results=RESULTS, fmu_dir=FMUS, overrides=None):
+def run_scenario(name, results=RESULTS, fmu_dir=FMUS, overrides=None, engine=None):
     """Plan, co-simulate and write ``results/<name>/``; variants go to ``results/<name>/<variant>/``.
 
     Parameters
@@ -126,6 +136,8 @@ def run_scenario(name, results=RESULTS, fmu_dir=FMUS, overrides=None):
     overrides : dict, optional
         Dotted keys applied on top of the scenario (as a variant would), e.g.
         ``{"components.controller.parameters.Kp": 420.0}``.
+    engine : {'native', 'python'}, optional
+        Overrides ``[simulation] engine`` for the scenario and its variants.
 
     Returns
     -------
@@ -139,10 +151,10 @@ def run_scenario(name, results=RESULTS, fmu_dir=FMUS, overrides=None):
     folder = Path(results) / scenario.name.split(":")[0]
     for checked in [scenario] + [scenario.variant(v) for v in scenario.get("variants", {})]:
         check_planner_keys(checked)  # every variant's planner keys, before anything runs
-    table, run, metrics = _simulate(scenario, fmu_dir)
+    table, run, metrics = _simulate(scenario, fmu_dir, folder, engine)
     variants = {}
     for vname in scenario.get("variants", {}):
-        v_table, v_run, v_metrics = _simulate(scenario.variant(vname), fmu_dir)
+        v_table, v_run, v_metrics = _simulate(scenario.variant(vname), fmu_dir, folder / vname, engine)
         _write(folder / vname, v_table, v_run, v_metrics)
         variants[vname] = v_metrics
     if variants:

@@ -1,6 +1,7 @@
 """Scenario files ``cosim/scenarios/<name>.toml``: the whole experiment in one place.
 
-Keys: ``description``; ``[simulation]`` start, stop, step, algorithm; ``[components.<name>]``
+Keys: ``description``; ``[simulation]`` start, stop, step, algorithm, order, engine ('native' |
+'python'), output_interval (record every m-th base step); ``[components.<name>]``
 model (Modelica class) or fmu (path), kind ('cs' | 'me'), every (rate multiple), parameters,
 record; ``[tables.<name>]`` csv or planner = true, interpolation; ``connections`` (list of
 'a.x -> b.y'); ``[planner]`` kind and options; ``[metrics]`` y, y_d, deformation, torque, T_end;
@@ -34,7 +35,7 @@ REQUIRED = ("simulation", "components", "connections")
 SCHEMA = {
     "": ("description", "simulation", "components", "tables", "connections", "planner", "metrics",
          "compare", "variants"),
-    "simulation": ("start", "stop", "step", "algorithm", "order"),
+    "simulation": ("start", "stop", "step", "algorithm", "order", "engine", "output_interval"),
     "components.*": ("model", "fmu", "kind", "every", "parameters", "record", "tolerance"),
     "tables.*": ("csv", "planner", "interpolation"),
     "metrics": ("y", "y_d", "deformation", "torque", "T_end"),
@@ -80,6 +81,7 @@ def validate(settings, origin):
     check_keys(settings, SCHEMA[""], "the top level", origin)
     for section in ("simulation", "metrics", "compare"):
         check_keys(_table(settings, section, origin), SCHEMA[section], f"[{section}]", origin)
+    _check_simulation(_table(settings, "simulation", origin), origin)
     for section in ("components", "tables"):
         for name, table in _table(settings, section, origin).items():
             if not isinstance(table, dict):
@@ -88,6 +90,17 @@ def validate(settings, origin):
             if section == "components" and table.get("kind", "cs") not in ("cs", "me"):
                 raise ScenarioError(f"{origin}: [components.{name}] kind = {table['kind']!r}: use 'cs' "
                                     "(Co-Simulation) or 'me' (Model Exchange)")
+
+
+def _check_simulation(sim, origin):
+    """``engine`` is 'native' or 'python'; ``output_interval`` a whole number >= 1."""
+    if sim.get("engine", "native") not in ("native", "python"):
+        raise ScenarioError(f"{origin}: [simulation] engine = {sim['engine']!r}: use 'native' (the C "
+                            "stepping loop) or 'python'")
+    m = sim.get("output_interval", 1)
+    if isinstance(m, bool) or not isinstance(m, int) or m < 1:
+        raise ScenarioError(f"{origin}: [simulation] output_interval = {m!r}: give a whole number of base "
+                            "steps >= 1 (every m-th base step is recorded)")
 
 
 def _resolve_paths(settings, folder, origin):

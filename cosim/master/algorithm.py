@@ -252,9 +252,11 @@ def simulate(system, start_time, stop_time, step, algorithm="gauss-seidel", prog
         (``engine``, ``engine_note``). Both give the same trace bit for bit.
     output_interval : int
         Record the row at t0, every ``output_interval``-th base step and at the stop time.
-    sink : object with ``write(matrix)``, optional
-        Receives the rows in chunks while the run goes (``data`` is then None); without one the
-        rows are kept in memory.
+    sink : object with ``start(names)`` and ``write(matrix)``, optional
+        Receives the column names once the checks passed, then the rows in chunks while the run
+        goes (``data`` is then None), e.g. :class:`cosim.traces.stream.ResultFiles`; without one
+        the rows are kept in memory. Its ``in_memory`` and ``folder`` attributes, where present,
+        say what the size check covers.
 
     Returns
     -------
@@ -276,6 +278,8 @@ def simulate(system, start_time, stop_time, step, algorithm="gauss-seidel", prog
     recorder = _recorder(system, ports, sink)
     check_result_size(grid.n_steps, output_interval, len(recorder.names),
                       in_memory=sink is None or getattr(sink, "in_memory", False), folder=getattr(sink, "folder", None))
+    if sink is not None:
+        sink.start(recorder.names)
     note = why_not(system, ports) if engine == "native" else None
     engine = "python" if note else engine
     begin = wall.perf_counter()

@@ -25,8 +25,9 @@ __all__ = ["why_not", "run_native", "BUDGET_S"]
 BUDGET_S = 0.25
 _TYPES = {"real": 0, "int": 1, "bool": 2}
 _CALLS = ["fmi2SetReal", "fmi2SetInteger", "fmi2SetBoolean", "fmi2GetReal", "fmi2GetInteger",
-          "fmi2GetBoolean", "fmi2DoStep"]
-RUN_DONE, RUN_ERROR, RUN_FULL, RUN_TIME, RUN_STOPPED = range(5)
+          "fmi2GetBoolean", "fmi2DoStep", "fmi2GetString"]
+RUN_DONE, RUN_ERROR, RUN_FULL, RUN_TIME, RUN_STOPPED, RUN_STRINGS = range(6)
+STR_CAP = 1024  # as in engine.c
 
 
 class _Group(ctypes.Structure):
@@ -38,7 +39,9 @@ class _Comp(ctypes.Structure):
                 ("every", c_long), ("fixed_h", c_double), ("n_in", c_int), ("in_src", POINTER(c_long)),
                 ("in_val", POINTER(c_double)), ("scratch", POINTER(c_int)), ("n_in_groups", c_int),
                 ("n_out_groups", c_int), ("in_groups", POINTER(_Group)), ("out_groups", POINTER(_Group)),
-                ("time", c_double)]
+                ("time", c_double), ("get_string", c_void_p), ("n_str", c_int), ("str_vrs", POINTER(c_uint)),
+                ("str_val", POINTER(ctypes.c_char_p)), ("str_prev", POINTER(ctypes.c_char)),
+                ("str_len", POINTER(c_int))]
 
 
 class _Table(ctypes.Structure):
@@ -53,7 +56,7 @@ class _Engine(ctypes.Structure):
                 ("rows", POINTER(c_double)), ("cap", c_long), ("n_rows", c_long), ("k", c_long),
                 ("pos", c_int), ("staged", c_int), ("resume_pull", c_int), ("stop_after", c_int),
                 ("err_comp", c_int), ("err_call", c_int), ("err_status", c_int), ("err_t", c_double),
-                ("err_h", c_double)]
+                ("err_h", c_double), ("strings_changed", c_int)]
 
 
 def _replaced_in_python(slave):
@@ -71,8 +74,8 @@ def why_not(system, ports):
         if not isinstance(slave, CoSimSlave):
             return f"component '{name}' is {getattr(slave, 'kind', '?').upper()} (Model Exchange is stepped in Python)"
         port = ports[name]
-        if port.string_names or port.string_connections:
-            return f"component '{name}' has String inputs or outputs"
+        if port.string_connections:
+            return f"component '{name}' has String inputs fed by connections"
         if _replaced_in_python(slave):
             return f"component '{name}' has its stepping or FMI calls replaced in Python"
     return None
@@ -111,6 +114,14 @@ def _comp(name, system, port, offsets, fixed, keep):
     for j, suffix in enumerate(("Real", "Integer", "Boolean")):
         comp.set[j] = _function(dll, f"fmi2Set{suffix}")
         comp.get[j] = _function(dll, f"fmi2Get{suffix}")
+    n_str = len(port.string_names)
+    if n_str:
+        val, prev, length = (ctypes.c_char_p * n_str)(), ctypes.create_string_buffer(n_str * STR_CAP), (c_int * n_str)(*[-1] * n_str)
+        keep += [val, prev, length]
+        comp.get_string, comp.n_str = _function(dll, "fmi2GetString"), n_str
+        comp.str_vrs = ctypes.cast(port.string_out_vrs, POINTER(c_uint))
+        comp.str_val = ctypes.cast(val, POINTER(ctypes.c_char_p))
+        comp.str_prev, comp.str_len = ctypes.cast(prev, POINTER(ctypes.c_char)), ctypes.cast(length, POINTER(c_int))
     return comp
 
 
@@ -158,6 +169,15 @@ def _failure(engine, system):
     return error, completed
 
 
+def _log_strings(engine, system, ports, recorder, grid):
+    """The String outputs as the engine last read them, into the recorder's change log."""
+    for i, name in enumerate(system.order):
+        port, comp = ports[name], engine.comps[i]
+        for j in range(comp.n_str):
+            port.strings[j] = (comp.str_val[j] or b"").decode("utf-8")
+    recorder.log_strings(grid[engine.k])
+
+
 def run_native(system, ports, recorder, grid, fixed, algorithm, interval, bar):
     """Run the base steps 0 .. n-1 natively after the first row is recorded.
 
@@ -187,6 +207,8 @@ def run_native(system, ports, recorder, grid, fixed, algorithm, interval, bar):
         if recorder.n == len(recorder.rows):
             recorder.flush()
             engine.n_rows = 0
+        if code == RUN_STRINGS or (code == RUN_STOPPED and any(p.string_names for p in ports.values())):
+            _log_strings(engine, system, ports, recorder, grid)
         if code == RUN_STOPPED:
             stop.steps_done = engine.k
             raise stop

@@ -110,14 +110,18 @@ class Recorder:
         self.rows[self.n, 0] = t
         self.rows[self.n, 1:] = np.concatenate(self.parts) if self.parts else []
         self.n += 1
+        self.log_strings(t)
+        if self.n == len(self.rows):
+            self.flush()
+
+    def log_strings(self, t):
+        """Log each String output whose value differs from the one logged last."""
         for name, port in self.string_ports:  # empty unless an FMU publishes String values
             for var, value in zip(port.string_names, port.strings):
                 signal = f"{name}.{var}"
                 if self._last.get(signal) != value:
                     self._last[signal] = value
                     self.strings.append((t, signal, value))
-        if self.n == len(self.rows):
-            self.flush()
 
     def flush(self):
         """Hand the buffered rows on (to the sink, or to the kept chunks) and empty the buffer."""

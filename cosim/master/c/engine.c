@@ -27,10 +27,13 @@ typedef int (*get_real_f)(void *, const vr_t *, size_t, double *);
 typedef int (*set_int_f)(void *, const vr_t *, size_t, const int *);
 typedef int (*get_int_f)(void *, const vr_t *, size_t, int *);
 typedef int (*do_step_f)(void *, double, double, int);
+typedef int (*get_string_f)(void *, const vr_t *, size_t, const char **);
+
+#define STR_CAP 1024 /* bytes kept of a String output's last recorded value */
 
 enum { G_REAL = 0, G_INT = 1, G_BOOL = 2 };
-enum { CALL_SET = 0, CALL_GET = 3, CALL_DO_STEP = 6 };
-enum { RUN_DONE = 0, RUN_ERROR = 1, RUN_FULL = 2, RUN_TIME = 3, RUN_STOPPED = 4 };
+enum { CALL_SET = 0, CALL_GET = 3, CALL_DO_STEP = 6, CALL_GET_STRING = 7 };
+enum { RUN_DONE = 0, RUN_ERROR = 1, RUN_FULL = 2, RUN_TIME = 3, RUN_STOPPED = 4, RUN_STRINGS = 5 };
 
 typedef struct {
     int type, n;
@@ -50,6 +53,12 @@ typedef struct {
     int n_in_groups, n_out_groups;
     const Group *in_groups, *out_groups;
     double time;        /* as the Python slave's .time: step start, then its end */
+    void *get_string;
+    int n_str;          /* String outputs: read after each step, compared at each recorded row */
+    const vr_t *str_vrs;
+    const char **str_val; /* as the FMU returned them (valid until its next call) */
+    char *str_prev;     /* n_str x STR_CAP: the value at the last recorded row */
+    int *str_len;       /* its length; -1: unknown or too long to keep (Python compares then) */
 } Comp;
 
 typedef struct {
@@ -73,6 +82,7 @@ typedef struct {
     /* the failed call */
     int err_comp, err_call, err_status;
     double err_t, err_h;
+    int strings_changed; /* a String output differs from the last recorded row: Python logs it */
 } Engine;
 
 static double grid(const Engine *e, long k) {
@@ -147,7 +157,26 @@ static int pull(Engine *e, int i) {
         }
         if (st > 1) return fail(e, i, CALL_GET + gr->type, st, c->time);
     }
+    if (c->n_str) {
+        int st = ((get_string_f)c->get_string)(c->c, c->str_vrs, c->n_str, c->str_val);
+        if (st > 1) return fail(e, i, CALL_GET_STRING, st, c->time);
+    }
     return 0;
+}
+
+static void compare_strings(Engine *e) {
+    for (int i = 0; i < e->n_comp; i++) {
+        Comp *c = &e->comps[i];
+        for (int j = 0; j < c->n_str; j++) {
+            const char *v = c->str_val[j] ? c->str_val[j] : "";
+            size_t n = strlen(v);
+            char *prev = c->str_prev + (size_t)j * STR_CAP;
+            if (c->str_len[j] >= 0 && (size_t)c->str_len[j] == n && memcmp(prev, v, n) == 0) continue;
+            e->strings_changed = 1;
+            if (n < STR_CAP) { memcpy(prev, v, n); c->str_len[j] = (int)n; }
+            else c->str_len[j] = -1;
+        }
+    }
 }
 
 /* The due components of step k from position e->pos on. */
@@ -198,8 +227,10 @@ int engine_run(Engine *e, double budget) {
         if (e->k % e->interval == 0 || e->k == e->n_steps || e->stop_after) {
             memcpy(e->rows + e->n_rows * e->n_bus, e->bus, sizeof(double) * e->n_bus);
             e->n_rows++;
+            compare_strings(e);
         }
         if (e->stop_after) return RUN_STOPPED;
+        if (e->strings_changed) { e->strings_changed = 0; return RUN_STRINGS; }
         if (e->n_rows == e->cap) return RUN_FULL;
         if ((k & 15) == 0 && now() - start > budget) return RUN_TIME;
     }

@@ -322,7 +322,7 @@ def test_scenario_run_writes_numeric_types_in_result_and_strings_beside_it(tmp_p
     path = tmp_path / "ft.toml"
     path.write_text(SCENARIO.format(fmu=_fmu("Feedthrough")))
     metrics = run_scenario(str(path), results=tmp_path / "results")
-    assert metrics == {"complete": True}
+    assert metrics == {"complete": True, "engine": "native"}
     folder = tmp_path / "results" / "ft"
     result = read_csv(folder / "result.csv")
     np.testing.assert_array_equal(result["ft.Int32_output"], [3, 3, -4, 5])

@@ -68,7 +68,7 @@ def test_paths_are_relative_to_the_scenario_folder_and_a_complete_run_exits_0(sc
     assert main(["run", str(path), "--results", str(out)]) == 0
     result = read_csv(out / "run" / "result.csv")
     assert result["time"][-1] == pytest.approx(0.5) and set(result["drive.u"]) == {1.0}
-    assert json.loads((out / "run" / "metrics.json").read_text()) == {"complete": True}
+    assert json.loads((out / "run" / "metrics.json").read_text()) == {"complete": True, "engine": "native"}
 
 
 def test_fmu_error_mid_run_exits_1_keeps_rows_and_says_complete_false(scenario_dir, tmp_path, capsys):

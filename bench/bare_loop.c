@@ -7,7 +7,8 @@
  *
  * Usage: bare_loop CONFIG REPEAT. CONFIG (text, written by bench/bare_loop.py):
  *   fmus N
- *   fmu SO_PATH MODEL_ID GUID RESOURCE_URI N_START      then N_START lines: VR VALUE
+ *   fmu SO_PATH MODEL_ID GUID RESOURCE_URI EVERY N_START then N_START lines: VR VALUE
+ *       (EVERY: the component steps every EVERY base steps, over EVERY * H)
  *   outputs N_OUT                                       then N_OUT lines:   FMU VR
  *   inputs N_IN                                         then N_IN lines:    FMU VR SOURCE INDEX
  *       (SOURCE -1: table column INDEX; SOURCE >= 0: output INDEX of the outputs list)
@@ -34,7 +35,7 @@ typedef struct {
     fmi2GetRealTYPE *get_real;
     fmi2DoStepTYPE *do_step;
     char id[256], guid[256], uri[1024];
-    int n_start;
+    int n_start, every;
     fmi2ValueReference *start_vr;
     double *start_value;
     fmi2Component c;
@@ -80,7 +81,8 @@ static void read_config(const char *path) {
     fmus = calloc(n_fmu, sizeof(Fmu));
     for (int i = 0; i < n_fmu; i++) {
         Fmu *f = &fmus[i];
-        need(fscanf(cfg, " fmu %1023s %255s %255s %1023s %d", so, f->id, f->guid, f->uri, &f->n_start) == 5);
+        need(fscanf(cfg, " fmu %1023s %255s %255s %1023s %d %d", so, f->id, f->guid, f->uri, &f->every,
+                    &f->n_start) == 6 && f->every >= 1);
         load(f, so);
         f->start_vr = calloc(f->n_start + 1, sizeof(fmi2ValueReference));
         f->start_value = calloc(f->n_start + 1, sizeof(double));
@@ -117,13 +119,14 @@ static void start(void) {
 /* One component's turn: inputs, doStep, outputs (one value per call, as the simplest master). */
 static void turn(int i, int row, double t) {
     Fmu *f = &fmus[i];
+    if (row % f->every) return;
     const double *tab = &table[(size_t)(row < rows ? row : rows - 1) * cols];
     for (int k = 0; k < n_in; k++) {
         if (in_fmu[k] != i) continue;
         double v = in_src[k] < 0 ? tab[in_idx[k]] : outputs[in_idx[k]];
         if (f->set_real(f->c, &in_vr[k], 1, &v) != fmi2OK) exit(3);
     }
-    if (f->do_step(f->c, t, h, fmi2True) != fmi2OK) { fprintf(stderr, "doStep failed at %g\n", t); exit(3); }
+    if (f->do_step(f->c, t, f->every * h, fmi2True) != fmi2OK) { fprintf(stderr, "doStep failed at %g\n", t); exit(3); }
     for (int k = 0; k < n_out; k++)
         if (out_fmu[k] == i && f->get_real(f->c, &out_vr[k], 1, &outputs[k]) != fmi2OK) exit(3);
 }

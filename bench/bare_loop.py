@@ -2,8 +2,9 @@
 
 ``bare_loop.c`` is built with gcc here, fed the scenario's FMU binaries, start values, wiring and
 feedforward table (held per base step, as the master's hold table on the planner's grid), and
-timed over the whole run, best of ``repeat``. It supports one rate (every = 1) and Real variables,
-which is what it is for: the limit against which the master's per-step overhead is measured.
+timed over the whole run, best of ``repeat``. It supports multi-rate (each component's ``every``),
+Gauss-Seidel and Real variables, which is what it is for: the limit against which the master's
+per-step overhead is measured.
 """
 
 import subprocess
@@ -46,7 +47,7 @@ def _config(system, table, steps, step, folder):
         so, mid, guid, uri, md = _unpack(system.components[name].path, Path(folder) / name)
         refs[name] = {v.name: v.valueReference for v in md.modelVariables}
         starts = system.components[name].start_values
-        lines.append(f"fmu {so} {mid} {guid} {uri} {len(starts)}")
+        lines.append(f"fmu {so} {mid} {guid} {uri} {system.components[name].every} {len(starts)}")
         lines += [f"{refs[name][k]} {float(v)!r}" for k, v in starts.items()]
     for conn in system.connections:
         if conn.source in refs and (conn.source, conn.source_var) not in outputs:
@@ -71,7 +72,7 @@ def bare_loop(system, table, steps, step, repeat=10):
     Parameters
     ----------
     system : cosim.master.System
-        Opened (its Gauss-Seidel order known); one rate, Real connections.
+        Opened (its Gauss-Seidel order known); Real connections.
     table : numpy structured array
         The feedforward table, one row per base step (``time`` first).
     """

@@ -7,9 +7,11 @@
 3. Master overhead: wall time of the ej1_tracking closed loop (plant + controller + table, 1.5 s
    at 1 ms) divided by fmpy.simulate_fmu's wall time for the same plant FMU alone over the same
    horizon and step, driven by an input table (goal: at most 2.0). Best of 5 runs each.
-4. The same closed loop in a bare C loop over the same FMUs (``bare_loop.c``): the floor for the
-   master's per-step cost.
-4. The stable inversions (bench/flexible_inversion.py) and the FLEXARM end-effector inversion at
+4. Issue 14 (``engines.py``): on ej1_tracking and kb_inverse_joint_pd (multi-rate), the bare C
+   loop over the same FMUs (``bare_loop.c``, the floor), the native engine, the Python engine and
+   fmpy.simulate_fmu side by side, with native / bare (goal <= 3.0) and fmpy / native (goal >= 10);
+   then the peak RSS of 1e6- and 1e7-step OneLink runs (1e-5 s, output_interval 100, goal < 300 MB).
+5. The stable inversions (bench/flexible_inversion.py) and the FLEXARM end-effector inversion at
    N = 4 000 and 64 000 (bench/end_effector.py).
 """
 
@@ -82,35 +84,16 @@ def master_overhead():
 
     t_master, t_fmpy = _best(closed_loop), _best(plant_alone)
     print(f"\nmaster overhead (ej1_tracking, {sim['stop']} s at {sim['step'] * 1e3:g} ms, best of 5):")
-    print(f"  master, plant + controller + table: {t_master:.4f} s")
+    print(f"  master (default engine, System.open included), plant + controller + table: {t_master:.4f} s")
     print(f"  fmpy.simulate_fmu, plant + table:   {t_fmpy:.4f} s")
     print(f"  ratio master / fmpy: {t_master / t_fmpy:.2f} (goal <= 2.0)")
 
 
 def bare_loop_against_master(name="ej1_tracking"):
-    """The master's closed loop against the same FMUs in a bare C loop (the issue-14 floor)."""
-    from bare_loop import bare_loop
+    """The bare C loop, both engines and fmpy on one scenario (see engines.py)."""
+    from engines import engines_side_by_side
 
-    from cosim.master import simulate
-    from cosim.runner import _system, plan_scenario
-    from cosim.scenario import load_scenario
-
-    scenario = load_scenario(name)
-    table = plan_scenario(scenario)
-    sim = scenario["simulation"]
-    steps = int(round((sim["stop"] - sim.get("start", 0.0)) / sim["step"]))
-    with _system(scenario, table, FMUS) as system:
-        t_bare, finals = bare_loop(system, table, steps, sim["step"], repeat=10)
-    runs = []
-    for _ in range(5):
-        with _system(scenario, table, FMUS) as system:
-            runs.append(simulate(system, sim.get("start", 0.0), sim["stop"], sim["step"], progress=False))
-    t_master = min(r.wall_time_s for r in runs)
-    worst = max(abs(runs[0].data[k][-1] - v) for k, v in finals.items())
-    print(f"\nbare C loop (issue 14's floor), {name}, {steps} steps:")
-    print(f"  bare C loop, same FMUs and order: {t_bare * 1e3:.3f} ms ({t_bare / steps * 1e6:.2f} us/step, best of 10)")
-    print(f"  master (Python engine):           {t_master * 1e3:.3f} ms ({t_master / steps * 1e6:.2f} us/step, best of 5)")
-    print(f"  ratio master / bare C loop: {t_master / t_bare:.1f}; final outputs agree to {worst:.1e}")
+    engines_side_by_side(name)
 
 
 if __name__ == "__main__":
@@ -121,7 +104,11 @@ if __name__ == "__main__":
     main()
     scaling.main()
     master_overhead()
-    bare_loop_against_master()
+    from engines import engines_side_by_side, long_run_memory
+
+    for scenario in ("ej1_tracking", "kb_inverse_joint_pd"):
+        engines_side_by_side(scenario)
+    long_run_memory()
     print()
     flexible_inversion.main()
     print()

@@ -6,9 +6,13 @@ COSIM := $(VENV)/bin/cosim
 
 SCENARIO ?=
 
-.PHONY: install fmus test bench clean cosim regress bless plots
+.PHONY: install engine fmus test bench clean cosim regress bless plots
 
-install: $(VENV)/.installed fmus
+install: $(VENV)/.installed engine fmus
+
+# the native stepping core (cosim/master/c/engine.c); built on first use too, cached by source hash
+engine: $(VENV)/.installed
+	$(PY) -m cosim.master.native_build
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -43,4 +47,4 @@ bench: $(VENV)/.installed
 	$(PY) bench/run.py
 
 clean:
-	rm -rf fmus results build *.egg-info
+	rm -rf fmus results build *.egg-info cosim/master/c/_build

@@ -86,7 +86,7 @@ def test_output_interval_keeps_every_mth_row_and_the_last(scenario_runs, library
 def test_chunks_of_rows_and_of_wall_time_change_nothing(scenario_runs, library_fmus, monkeypatch):
     python, _ = scenario_runs("ej1_tracking")
     monkeypatch.setattr(recording, "CHUNK_BYTES", 1)  # a row buffer of 64 rows
-    monkeypatch.setattr(native, "BUDGET_S", 0.0)  # back to Python every 16 steps
+    monkeypatch.setattr(native, "BUDGET_S", 0.0)  # back to Python after every step
     updates = []
     monkeypatch.setattr("cosim.master.algorithm._Progress.update", lambda self, t: updates.append(t))
     scenario = load_scenario("ej1_tracking")
@@ -95,7 +95,7 @@ def test_chunks_of_rows_and_of_wall_time_change_nothing(scenario_runs, library_f
     with _system(scenario, table, fmu_dir) as system:
         nat = simulate(system, 0.0, 1.5, 1e-3, progress=False)
     _same(python, nat)
-    assert len(updates) >= 1500 // 16 and updates == sorted(updates) and updates[-1] == 1.5
+    assert len(updates) == 1500 and updates == sorted(updates) and updates[-1] == 1.5
 
 
 def test_fmu_error_comes_back_with_the_fmu_and_the_step(tmp_path):

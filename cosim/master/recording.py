@@ -61,8 +61,10 @@ def _available_memory():
 def check_result_size(n_steps, interval, n_columns, in_memory=True, folder=None):
     """Refuse a run whose recorded rows would not fit, before anything runs.
 
-    In memory: 8 bytes a value, against half the memory available now. On disk (``folder``): at
-    most 25 characters a value in the CSV and 8 in the MAT, against the free space there.
+    In memory: 8 bytes a value, held up to three times while the result is assembled (the chunks,
+    their concatenation, the structured array), against the memory available now. On disk
+    (``folder``): at most 25 characters a value in the CSV and 8 in the MAT, against the free
+    space there.
 
     Raises
     ------
@@ -73,10 +75,11 @@ def check_result_size(n_steps, interval, n_columns, in_memory=True, folder=None)
     hint = "; record fewer rows ([simulation] output_interval) or shorten the run"
     what = f"{n_steps} base steps with output_interval = {interval} record {rows} rows of {n_columns} signals"
     if in_memory:
-        need, avail = rows * n_columns * 8, _available_memory()
-        if avail is not None and need > avail // 2:
-            raise ResultTooLargeError(f"{what}: {need / 2**30:.3g} GiB in memory, more than half of the "
-                                      f"{avail / 2**30:.3g} GiB available{hint}")
+        size, avail = rows * n_columns * 8, _available_memory()
+        if avail is not None and 3 * size > avail:
+            raise ResultTooLargeError(f"{what}: {size / 2**30:.3g} GiB in memory, held up to 3 times while "
+                                      f"the result is assembled, more than the {avail / 2**30:.3g} GiB "
+                                      f"available{hint}")
     if folder is not None:
         os.makedirs(folder, exist_ok=True)
         need, free = rows * n_columns * 33, shutil.disk_usage(folder).free

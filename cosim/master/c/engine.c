@@ -232,7 +232,7 @@ int engine_run(Engine *e, double budget) {
         if (e->stop_after) return RUN_STOPPED;
         if (e->strings_changed) { e->strings_changed = 0; return RUN_STRINGS; }
         if (e->n_rows == e->cap) return RUN_FULL;
-        if ((k & 15) == 0 && now() - start > budget) return RUN_TIME;
+        if (now() - start > budget) return RUN_TIME;
     }
     return RUN_DONE;
 }

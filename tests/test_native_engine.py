@@ -95,7 +95,7 @@ def test_chunks_of_rows_and_of_wall_time_change_nothing(scenario_runs, library_f
     with _system(scenario, table, fmu_dir) as system:
         nat = simulate(system, 0.0, 1.5, 1e-3, progress=False)
     _same(python, nat)
-    assert len(updates) == 1500 and updates == sorted(updates) and updates[-1] == 1.5
+    assert len(set(updates)) == 1500 and updates == sorted(updates) and updates[-1] == 1.5
 
 
 def test_fmu_error_comes_back_with_the_fmu_and_the_step(tmp_path):

@@ -82,7 +82,8 @@ def engines_side_by_side(name, repeat=5):
     worst = max(abs(native[0].data[k][-1] - v) for k, v in finals.items())
     us = 1e6 / steps
     print(f"\nengines, {name}: {steps} base steps of {sim['step'] * 1e3:.4g} ms, every = {every}")
-    print(f"  bare C loop, same FMUs and order: {t_bare * 1e3:8.3f} ms ({t_bare * us:6.2f} us/step, best of {2 * repeat})")
+    print(f"  bare C loop, same FMUs and order: {t_bare * 1e3:8.3f} ms ({t_bare * us:6.2f} us/step, "
+          f"best of {2 * repeat})")
     print(f"  native engine (stepping loop):    {t_nat * 1e3:8.3f} ms ({t_nat * us:6.2f} us/step, best of {repeat})")
     print(f"  native engine (whole simulate()): {t_nat_whole * 1e3:8.3f} ms")
     print(f"  Python engine (stepping loop):    {t_py * 1e3:8.3f} ms ({t_py * us:6.2f} us/step, best of {repeat})")

@@ -4,7 +4,6 @@ shipped scenario and for third-party FMUs, the same errors, and the bounded reco
 m-th step, chunks, result files streamed, oversized results refused)."""
 
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +15,7 @@ from cosim.master import System, simulate
 from cosim.master import native, recording
 from cosim.master.system import Component
 from cosim.master.table import TableSource
-from cosim.runner import _system, plan_scenario, run_scenario
+from cosim.runner import _system, plan_scenario
 from cosim.scenario import load_scenario, scenario_names
 from cosim.traces.dymola_mat import write_dymola_mat
 from cosim.traces.io import to_structured, write_csv
@@ -109,7 +108,8 @@ def test_fmu_error_comes_back_with_the_fmu_and_the_step(tmp_path):
 def _feedthrough_system(connections, every=1, strings=False):
     data = np.zeros(11, dtype=[(c, float) for c in ("time", "x", "i", "b", "e")])
     k = np.arange(11)
-    data["time"], data["x"], data["i"], data["b"], data["e"] = k / 10, np.sin(7 * k / 10), k * 99991 - 2**31, k % 2, 1 + k // 3 % 2
+    data["time"], data["x"], data["i"] = k / 10, np.sin(7 * k / 10), k * 99991 - 2**31
+    data["b"], data["e"] = k % 2, 1 + k // 3 % 2
     fmu = str(REFERENCE_FMUS / "Feedthrough.fmu")
     start = {"String_input": "héllo"} if not strings else {}
     return lambda: System([Component("ft", fmu, start_values=start), Component("ft2", fmu, every=every)],

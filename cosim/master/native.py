@@ -116,7 +116,8 @@ def _comp(name, system, port, offsets, fixed, keep):
         comp.get[j] = _function(dll, f"fmi2Get{suffix}")
     n_str = len(port.string_names)
     if n_str:
-        val, prev, length = (ctypes.c_char_p * n_str)(), ctypes.create_string_buffer(n_str * STR_CAP), (c_int * n_str)(*[-1] * n_str)
+        val, prev = (ctypes.c_char_p * n_str)(), ctypes.create_string_buffer(n_str * STR_CAP)
+        length = (c_int * n_str)(*[-1] * n_str)
         keep += [val, prev, length]
         comp.get_string, comp.n_str = _function(dll, "fmi2GetString"), n_str
         comp.str_vrs = ctypes.cast(port.string_out_vrs, POINTER(c_uint))

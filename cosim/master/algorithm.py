@@ -4,7 +4,10 @@ At every base step k (t_k = t0 + k h) each component due at k (k divisible by it
 gets its inputs from the latest outputs and table values, then steps to t_k + every h (clipped
 at the stop time). Gauss-Seidel does this component by component in order, so later components
 see what earlier ones produced in this step; Jacobi takes all inputs from the values before the
-step. Rows are recorded at t0 and after every base step.
+step. Rows are recorded at t0, after every ``output_interval``-th base step and at the stop time.
+
+This is the reference implementation; :mod:`cosim.master.native` runs the same loop in C (the
+default where it applies) and must give the same trace bit for bit.
 """
 
 import sys

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from cosim.compiler import build
-from cosim.errors import ResultTooLargeError, ScenarioError
+from cosim.errors import ResultTooLargeError, ScenarioError, UnsupportedFmuError
 from cosim.master import System, simulate
 from cosim.master import native, recording
 from cosim.master.system import Component
@@ -207,3 +207,15 @@ def test_cli_engine_is_recorded_in_metrics(tmp_path, library_fmus, capsys):
     metrics = json.loads((tmp_path / "ej1_tracking" / "metrics.json").read_text())
     assert metrics["engine"] == "python" and metrics["variants"]["no_feedforward"]["engine"] == "python"
     assert "engine                 python" in capsys.readouterr().out
+
+
+@needs_reference_fmus
+def test_a_string_output_longer_than_the_engine_keeps_is_refused_by_name(monkeypatch):
+    # Feedthrough keeps at most 128 bytes, far below the engine's 65535: the check is tried on a
+    # smaller limit (the one Python applies to the values at t0, before the C loop starts)
+    monkeypatch.setattr(native, "STR_CAP", 6)
+    fmu = str(REFERENCE_FMUS / "Feedthrough.fmu")
+    with System([Component("ft", fmu, start_values={"String_input": "héllo"})]) as system:
+        with pytest.raises(UnsupportedFmuError, match="the String output String_output is 6 bytes at t = 0, "
+                           "more than the native engine keeps \\(5\\); run with"):
+            simulate(system, 0.0, 0.2, 0.1, progress=False)

@@ -15,7 +15,7 @@ from ctypes import POINTER, c_double, c_int, c_long, c_uint, c_void_p
 
 import numpy as np
 
-from cosim.errors import FmuError
+from cosim.errors import FmuError, UnsupportedFmuError
 from cosim.master.fmu import CoSimSlave
 from cosim.master.native_build import engine_library
 
@@ -27,7 +27,7 @@ _TYPES = {"real": 0, "int": 1, "bool": 2}
 _CALLS = ["fmi2SetReal", "fmi2SetInteger", "fmi2SetBoolean", "fmi2GetReal", "fmi2GetInteger",
           "fmi2GetBoolean", "fmi2DoStep", "fmi2GetString"]
 RUN_DONE, RUN_ERROR, RUN_FULL, RUN_TIME, RUN_STOPPED, RUN_STRINGS = range(6)
-STR_CAP = 1024  # as in engine.c
+STR_CAP = 65536  # as in engine.c
 
 
 class _Group(ctypes.Structure):
@@ -40,8 +40,9 @@ class _Comp(ctypes.Structure):
                 ("in_val", POINTER(c_double)), ("scratch", POINTER(c_int)), ("n_in_groups", c_int),
                 ("n_out_groups", c_int), ("in_groups", POINTER(_Group)), ("out_groups", POINTER(_Group)),
                 ("time", c_double), ("get_string", c_void_p), ("n_str", c_int), ("str_vrs", POINTER(c_uint)),
-                ("str_val", POINTER(ctypes.c_char_p)), ("str_prev", POINTER(ctypes.c_char)),
-                ("str_len", POINTER(c_int))]
+                ("str_val", POINTER(ctypes.c_char_p)), ("str_cur", POINTER(ctypes.c_char)),
+                ("str_prev", POINTER(ctypes.c_char)), ("str_cur_len", POINTER(c_int)),
+                ("str_prev_len", POINTER(c_int))]
 
 
 class _Table(ctypes.Structure):
@@ -114,16 +115,35 @@ def _comp(name, system, port, offsets, fixed, keep):
     for j, suffix in enumerate(("Real", "Integer", "Boolean")):
         comp.set[j] = _function(dll, f"fmi2Set{suffix}")
         comp.get[j] = _function(dll, f"fmi2Get{suffix}")
-    n_str = len(port.string_names)
-    if n_str:
-        val, prev = (ctypes.c_char_p * n_str)(), ctypes.create_string_buffer(n_str * STR_CAP)
-        length = (c_int * n_str)(*[-1] * n_str)
-        keep += [val, prev, length]
-        comp.get_string, comp.n_str = _function(dll, "fmi2GetString"), n_str
-        comp.str_vrs = ctypes.cast(port.string_out_vrs, POINTER(c_uint))
-        comp.str_val = ctypes.cast(val, POINTER(ctypes.c_char_p))
-        comp.str_prev, comp.str_len = ctypes.cast(prev, POINTER(ctypes.c_char)), ctypes.cast(length, POINTER(c_int))
+    if port.string_names:
+        _strings(comp, port, dll, keep)
     return comp
+
+
+def _too_long(slave, var, size, t):
+    return (f"component '{slave.name}' ({slave.path.name}): the String output {var} is {size} bytes at "
+            f"t = {t:.9g}, more than the native engine keeps ({STR_CAP - 1}); run with [simulation] "
+            "engine = \"python\" (cosim run --engine python)")
+
+
+def _strings(comp, port, dll, keep):
+    """The String outputs' buffers, holding the values Python read at t0."""
+    n = len(port.string_names)
+    values = [v.encode("utf-8") for v in port.strings]
+    for var, v in zip(port.string_names, values):
+        if len(v) >= STR_CAP:
+            raise UnsupportedFmuError(_too_long(port.slave, var, len(v), port.slave.time))
+    cur, prev = ctypes.create_string_buffer(n * STR_CAP), ctypes.create_string_buffer(n * STR_CAP)
+    for j, v in enumerate(values):
+        ctypes.memmove(ctypes.addressof(cur) + j * STR_CAP, v, len(v))
+    cur_len, prev_len = (c_int * n)(*[len(v) for v in values]), (c_int * n)(*[-1] * n)
+    val = (ctypes.c_char_p * n)()
+    keep += [cur, prev, cur_len, prev_len, val]
+    comp.get_string, comp.n_str = _function(dll, "fmi2GetString"), n
+    comp.str_vrs = ctypes.cast(port.string_out_vrs, POINTER(c_uint))
+    comp.str_val = ctypes.cast(val, POINTER(ctypes.c_char_p))
+    comp.str_cur, comp.str_prev = (ctypes.cast(b, POINTER(ctypes.c_char)) for b in (cur, prev))
+    comp.str_cur_len, comp.str_prev_len = (ctypes.cast(b, POINTER(c_int)) for b in (cur_len, prev_len))
 
 
 def _table(table, bus, keep):
@@ -151,13 +171,16 @@ def _engine(system, ports, recorder, grid, fixed, algorithm, interval, keep):
                    rows=_ptr(recorder.rows, c_double), cap=len(recorder.rows), n_rows=recorder.n, k=0)
 
 
-def _failure(engine, system):
+def _failure(engine, system, ports):
     """The FmuError of the failed call, as the Python engine raises it; True when the FMU
     completed the step and asks to terminate (the step is finished, then the run stops)."""
     name = system.order[engine.err_comp]
     slave = system.slaves[name]
     for i, n in enumerate(system.order):
         system.slaves[n].time = engine.comps[i].time
+    if engine.err_call == len(_CALLS):
+        var = ports[name].string_names[engine.err_status]
+        raise UnsupportedFmuError(_too_long(slave, var, int(engine.err_h), engine.err_t))
     call, status = _CALLS[engine.err_call], engine.err_status
     if call != "fmi2DoStep":
         return FmuError(name, engine.err_t, status, call), False
@@ -174,8 +197,9 @@ def _log_strings(engine, system, ports, recorder, grid):
     """The String outputs as the engine last read them, into the recorder's change log."""
     for i, name in enumerate(system.order):
         port, comp = ports[name], engine.comps[i]
+        base = ctypes.addressof(comp.str_cur.contents)
         for j in range(comp.n_str):
-            port.strings[j] = (comp.str_val[j] or b"").decode("utf-8")
+            port.strings[j] = ctypes.string_at(base + j * STR_CAP, comp.str_cur_len[j]).decode("utf-8")
     recorder.log_strings(grid[engine.k])
 
 
@@ -199,7 +223,7 @@ def run_native(system, ports, recorder, grid, fixed, algorithm, interval, bar):
         code = lib.engine_run(ctypes.byref(engine), c_double(BUDGET_S))
         recorder.n = engine.n_rows
         if code == RUN_ERROR:
-            error, completed = _failure(engine, system)
+            error, completed = _failure(engine, system, ports)
             if not completed:
                 error.steps_done = engine.k
                 raise error

@@ -5,8 +5,10 @@
  * each component due at k (k % every == 0) in the Gauss-Seidel order gets its inputs from the
  * "bus" (the latest outputs and table values, laid out as the recorded row), sets them with one
  * fmi2Set<Type> per type, calls fmi2DoStep over every * h (clipped at the stop time, or its fixed
- * step), reads its outputs with one fmi2Get<Type> per type; Jacobi gathers every due component's
- * inputs before the first one steps. Then the tables are read at t_{k+1} (hold and linear, the same
+ * step), reads its outputs with one fmi2Get<Type> per type. Jacobi gathers every due component's
+ * inputs before the first one steps and publishes a component's outputs when its own step ends
+ * (after the base step in which it ends, in the order; all of them at the stop time or when the
+ * run stops). Then the tables are read at t_{k+1} (hold and linear, the same
  * arithmetic as cosim.master.table.TableSource) and every m-th row is recorded.
  *
  * The FMI functions are the FMUs' own (addresses taken from the libraries Python loaded), called on
@@ -29,10 +31,10 @@ typedef int (*get_int_f)(void *, const vr_t *, size_t, int *);
 typedef int (*do_step_f)(void *, double, double, int);
 typedef int (*get_string_f)(void *, const vr_t *, size_t, const char **);
 
-#define STR_CAP 1024 /* bytes kept of a String output's last recorded value */
+#define STR_CAP 65536 /* a String output's bytes kept, its terminating zero included */
 
 enum { G_REAL = 0, G_INT = 1, G_BOOL = 2 };
-enum { CALL_SET = 0, CALL_GET = 3, CALL_DO_STEP = 6, CALL_GET_STRING = 7 };
+enum { CALL_SET = 0, CALL_GET = 3, CALL_DO_STEP = 6, CALL_GET_STRING = 7, STRING_TOO_LONG = 8 };
 enum { RUN_DONE = 0, RUN_ERROR = 1, RUN_FULL = 2, RUN_TIME = 3, RUN_STOPPED = 4, RUN_STRINGS = 5 };
 
 typedef struct {
@@ -54,11 +56,11 @@ typedef struct {
     const Group *in_groups, *out_groups;
     double time;        /* as the Python slave's .time: step start, then its end */
     void *get_string;
-    int n_str;          /* String outputs: read after each step, compared at each recorded row */
+    int n_str;          /* String outputs: read and copied with the outputs, compared at each row */
     const vr_t *str_vrs;
-    const char **str_val; /* as the FMU returned them (valid until its next call) */
-    char *str_prev;     /* n_str x STR_CAP: the value at the last recorded row */
-    int *str_len;       /* its length; -1: unknown or too long to keep (Python compares then) */
+    const char **str_val; /* as the FMU returned them (valid until its next call only) */
+    char *str_cur, *str_prev; /* n_str x STR_CAP each: the values now, and at the last recorded row */
+    int *str_cur_len, *str_prev_len; /* their lengths; -1: none recorded yet */
 } Comp;
 
 typedef struct {
@@ -160,6 +162,13 @@ static int pull(Engine *e, int i) {
     if (c->n_str) {
         int st = ((get_string_f)c->get_string)(c->c, c->str_vrs, c->n_str, c->str_val);
         if (st > 1) return fail(e, i, CALL_GET_STRING, st, c->time);
+        for (int j = 0; j < c->n_str; j++) { /* copied now: the FMU may reuse the memory */
+            const char *v = c->str_val[j] ? c->str_val[j] : "";
+            size_t n = strlen(v);
+            if (n >= STR_CAP) { e->err_h = (double)n; return fail(e, i, STRING_TOO_LONG, j, c->time); }
+            memcpy(c->str_cur + (size_t)j * STR_CAP, v, n);
+            c->str_cur_len[j] = (int)n;
+        }
     }
     return 0;
 }
@@ -168,13 +177,13 @@ static void compare_strings(Engine *e) {
     for (int i = 0; i < e->n_comp; i++) {
         Comp *c = &e->comps[i];
         for (int j = 0; j < c->n_str; j++) {
-            const char *v = c->str_val[j] ? c->str_val[j] : "";
-            size_t n = strlen(v);
+            const char *cur = c->str_cur + (size_t)j * STR_CAP;
             char *prev = c->str_prev + (size_t)j * STR_CAP;
-            if (c->str_len[j] >= 0 && (size_t)c->str_len[j] == n && memcmp(prev, v, n) == 0) continue;
+            int n = c->str_cur_len[j];
+            if (c->str_prev_len[j] == n && memcmp(prev, cur, (size_t)n) == 0) continue;
             e->strings_changed = 1;
-            if (n < STR_CAP) { memcpy(prev, v, n); c->str_len[j] = (int)n; }
-            else c->str_len[j] = -1;
+            memcpy(prev, cur, (size_t)n);
+            c->str_prev_len[j] = n;
         }
     }
 }
@@ -193,8 +202,16 @@ static int turns(Engine *e, long k, double t, double t_next) {
         int st = ((do_step_f)c->do_step)(c->c, t, h, 1);
         if (st > 1) { e->err_h = h; return fail(e, i, CALL_DO_STEP, st, t); }
         c->time = t + h;
-        if (pull(e, i)) return RUN_ERROR;
+        if (!e->jacobi && pull(e, i)) return RUN_ERROR;
     }
+    return 0;
+}
+
+/* Jacobi: the outputs of every component whose step ends at t_next, in the order. */
+static int publish(Engine *e, long k, double t_next) {
+    for (int i = 0; i < e->n_comp; i++)
+        if ((k + 1) % e->comps[i].every == 0 || t_next >= e->t_stop || e->stop_after)
+            if (pull(e, i)) return RUN_ERROR;
     return 0;
 }
 
@@ -212,7 +229,7 @@ int engine_run(Engine *e, double budget) {
         double t = grid(e, k), t_next = grid(e, k + 1);
         if (e->resume_pull) { /* after a discarded step that reached its end (fmi2Terminated) */
             e->resume_pull = 0;
-            if (pull(e, e->pos)) return RUN_ERROR;
+            if (!e->jacobi && pull(e, e->pos)) return RUN_ERROR;
             e->pos++;
         } else if (e->pos == 0 && e->jacobi && !e->staged) {
             for (int i = 0; i < e->n_comp; i++)
@@ -220,6 +237,7 @@ int engine_run(Engine *e, double budget) {
             e->staged = 1;
         }
         if (turns(e, k, t, t_next)) return RUN_ERROR;
+        if (e->jacobi && publish(e, k, t_next)) return RUN_ERROR;
         e->pos = 0; e->staged = 0;
         for (int j = 0; j < e->n_tables; j++) table_update(&e->tables[j], t_next, e->bus + e->tables[j].bus);
         e->k = k + 1;

@@ -97,11 +97,12 @@ def test_chunks_of_rows_and_of_wall_time_change_nothing(scenario_runs, library_f
     assert len(set(updates)) == 1500 and updates == sorted(updates) and updates[-1] == 1.5
 
 
-def test_fmu_error_comes_back_with_the_fmu_and_the_step(tmp_path):
+def test_a_discarded_step_comes_back_with_the_fmu_and_the_step(tmp_path):
     (blow,) = build(["CompilerTests.BlowUp"], out_dir=tmp_path, roots=[TESTS / "modelica" / "CompilerTests"])
     python, nat = _both(lambda: System([Component("blow", str(blow))]), 0.0, 2.0, 0.03)
     assert nat.engine == "native" and not nat.complete
-    assert "FMU 'blow' returned fmi2Error from fmi2DoStep at t = 0.99" in nat.error
+    assert "FMU 'blow' returned fmi2Discard from fmi2DoStep at t = 0.99" in nat.error
+    assert "fmi2Terminated = False" in nat.error  # asked by Python after the engine returned
     _same(python, nat)
 
 

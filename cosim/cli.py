@@ -2,7 +2,7 @@
 
 ``cosim build [MODEL ...] [--compiler auto|casadi|omc] [--platform win64]``,
 ``cosim plan|run|compare|bless SCENARIO``, ``cosim run --all``, ``cosim run FILE.ssp``, ``cosim regress``,
-``cosim ssp export|import``, ``cosim table-fmu TABLE.csv OUT.fmu``, ``cosim list``, ``cosim info MODEL|FMU``.
+``cosim ssp export|import``, ``cosim table-fmu TABLE.csv OUT.fmu``, ``cosim list``, ``cosim info MODEL|FMU``, ``cosim sweep``.
 """
 
 import argparse
@@ -14,7 +14,7 @@ import time
 import traceback
 from pathlib import Path
 
-from cosim.errors import CosimError
+from cosim.errors import CosimError, SweepError
 
 __all__ = ["main"]
 
@@ -156,6 +156,35 @@ def _table_fmu(args):
     return 0
 
 
+def _sweep(args):
+    from cosim.scenario import SCENARIO_DIR
+    from cosim.sweep import SWEEP_DIR, load_sweep, run_sweep, spec_from_cli
+    from cosim.runner import RESULTS
+
+    name = args.name
+    is_sweep = (SWEEP_DIR / f"{name}.toml").is_file() or (name.endswith(".toml") and "sweeps" in name)
+    if is_sweep and args.vary:
+        raise SweepError(f"{name} is a sweep file; --vary applies to a scenario")
+    if is_sweep and (SCENARIO_DIR / f"{name}.toml").is_file():
+        raise SweepError(f"'{name}' names both a sweep and a scenario; give the path of the one meant")
+    if is_sweep:
+        spec = load_sweep(name)
+    else:
+        spec = spec_from_cli(name, args.vary, args.samples, args.seed, args.sampling)
+    out = args.out or RESULTS / "sweeps" / spec.name
+    result = run_sweep(spec, out=out, workers=args.workers, scheduler=args.scheduler,
+                       on_row=lambda row: print(_row_line(row), flush=True) if args.verbose else None)
+    failed = sum(1 for r in result.rows if not r["complete"])
+    print(f"{len(result.rows)} runs on {result.workers} workers in {result.wall_time_s:.1f} s "
+          f"({failed} incomplete): wrote {result.csv}" + (f" and {result.plot}" if result.plot else ""))
+    return 0
+
+
+def _row_line(row):
+    status = "ok" if row["complete"] else f"FAILED: {row['error']}"
+    return f"  {row['method']} #{row['run']}: {status}"
+
+
 REPORTS = ["cosim.reports.elastic_joint:main", "cosim.reports.flexible:table", "cosim.analysis.hybrid_report:report",
            "cosim.reports.flexarm:report"]
 
@@ -253,6 +282,18 @@ def _parser():
     tab.set_defaults(func=_table_fmu)
     table1 = sub.add_parser("table1", help="Table 1 of De Luca (elastic joints) recomputed from the models")
     table1.set_defaults(func=_table1)
+    sweep = sub.add_parser("sweep", help="run a scenario over varied parameters on dask (one row per run)")
+    sweep.add_argument("name", help="a scenario (with --vary) or a sweep of cosim/sweeps/")
+    sweep.add_argument("--vary", action="append", default=[], metavar="KEY=VALUES",
+                       help="plant.K=0.8x:1.2x:21 (grid), 0.8x:1.2x with --samples, a value; repeatable")
+    sweep.add_argument("--samples", type=int, help="random sampling: this many runs")
+    sweep.add_argument("--seed", type=int, help="seed of the random / Latin-hypercube sample")
+    sweep.add_argument("--sampling", choices=("grid", "random", "lhs"), help="default: grid, random with --samples")
+    sweep.add_argument("--scheduler", metavar="ADDRESS", help="a running dask scheduler (default: a LocalCluster)")
+    sweep.add_argument("--workers", type=int, help="LocalCluster workers (default: one per core)")
+    sweep.add_argument("--out", help="output folder (default: results/sweeps/NAME)")
+    sweep.add_argument("--verbose", action="store_true", help="print each run as it finishes")
+    sweep.set_defaults(func=_sweep)
     report = sub.add_parser("report", help="print the comparison tables of the last runs")
     report.set_defaults(func=_report)
     listing = sub.add_parser("list", help="the library's models and the shipped scenarios")

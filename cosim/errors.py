@@ -28,6 +28,7 @@ __all__ = [
     "AnalysisError",
     "ExchangeError",
     "InitializationWarning",
+    "SweepError",
 ]
 
 
@@ -187,3 +188,8 @@ class InitializationWarning(UserWarning):
     Modelica leaves such a start value free (a guess), so other tools may report the
     initialization as underdetermined; the embedded compiler uses it, and says so.
     """
+
+
+class SweepError(CosimError):
+    """A sweep is malformed (unknown key, malformed range, a key that is not a parameter) or its
+    cluster failed; the message names the key, value, file or scheduler."""

@@ -12,7 +12,7 @@ from cosim.fmus import FMUS, fmu_path
 from cosim.master import System, simulate
 from cosim.master.system import Component
 from cosim.master.table import TableSource
-from cosim.scenario import REPO, check_keys, load_scenario
+from cosim.scenario import REPO, Scenario, check_keys, load_scenario
 from cosim.traces.compare import compare_traces, plot_comparison
 from cosim.traces.io import atomic_path, read_csv, to_structured, write_csv, write_strings
 from cosim.traces.metrics import compute_metrics
@@ -83,13 +83,21 @@ def _system(scenario, table, fmu_dir):
     return System(components, tables, scenario["connections"], scenario["simulation"].get("order"))
 
 
-def _simulate(scenario, fmu_dir, folder, engine=None):
-    """Plan and co-simulate; result.csv and result.mat are written into ``folder`` as the run goes."""
+def _with_overrides(scenario, overrides):
+    """The scenario with dotted-key ``overrides`` applied (as a variant), without its variants."""
+    settings = {**scenario.settings, "variants": {"_override": overrides}}
+    return Scenario(scenario.name, scenario.path, settings).variant("_override")
+
+
+def _simulate(scenario, fmu_dir, folder, engine=None, model_error=None):
+    """Plan and co-simulate; result.csv and result.mat are written into ``folder`` as the run goes.
+    ``model_error`` (dotted keys) applies to the co-simulated system only, after planning."""
     table = plan_scenario(scenario, fmu_dir)
+    plant = _with_overrides(scenario, model_error) if model_error else scenario
     sim = scenario["simulation"]
     files = ResultFiles(folder, keep="metrics" in scenario.settings)
     try:
-        with _system(scenario, table, fmu_dir) as system:
+        with _system(plant, table, fmu_dir) as system:
             run = simulate(system, sim.get("start", 0.0), sim["stop"], sim["step"],
                            sim.get("algorithm", "gauss-seidel"), engine=engine or sim.get("engine", "native"),
                            output_interval=sim.get("output_interval", 1), sink=files)
@@ -126,7 +134,7 @@ def _write(folder, table, run, metrics):
         tmp.write_text(json.dumps(metrics, indent=2) + "\n")
 
 
-def run_scenario(name, results=RESULTS, fmu_dir=FMUS, overrides=None, engine=None):
+def run_scenario(name, results=RESULTS, fmu_dir=FMUS, overrides=None, engine=None, model_error=None):
     """Plan, co-simulate and write ``results/<name>/``; variants go to ``results/<name>/<variant>/``.
 
     Parameters
@@ -138,6 +146,10 @@ def run_scenario(name, results=RESULTS, fmu_dir=FMUS, overrides=None, engine=Non
         ``{"components.controller.parameters.Kp": 420.0}``.
     engine : {'native', 'python'}, optional
         Overrides ``[simulation] engine`` for the scenario and its variants.
+    model_error : dict, optional
+        Dotted keys applied after planning, to the co-simulated system only: the planner plans
+        with the nominal model while the plant runs with these values (``cosim sweep``). Like
+        ``overrides``, they make the run a single one (the scenario's variants are not run).
 
     Returns
     -------
@@ -145,13 +157,12 @@ def run_scenario(name, results=RESULTS, fmu_dir=FMUS, overrides=None, engine=Non
         The metrics (with ``variants`` holding each variant's metrics).
     """
     scenario = load_scenario(name)
-    if overrides:
-        scenario.settings.setdefault("variants", {})["_override"] = overrides
-        scenario = scenario.variant("_override")
+    if overrides or model_error:
+        scenario = _with_overrides(scenario, overrides or {})
     folder = Path(results) / scenario.name.split(":")[0]
     for checked in [scenario] + [scenario.variant(v) for v in scenario.get("variants", {})]:
         check_planner_keys(checked)  # every variant's planner keys, before anything runs
-    table, run, metrics = _simulate(scenario, fmu_dir, folder, engine)
+    table, run, metrics = _simulate(scenario, fmu_dir, folder, engine, model_error)
     variants = {}
     for vname in scenario.get("variants", {}):
         v_table, v_run, v_metrics = _simulate(scenario.variant(vname), fmu_dir, folder / vname, engine)

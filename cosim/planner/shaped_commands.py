@@ -51,18 +51,17 @@ def rigid_inertia(arm):
 
 
 def closed_loop_modes(arm, Kp, Kd):
-    """(omega, zeta) of the flexible closed-loop modes with tau = Kp (theta_d - theta) + Kd (...),
-    slowest first: the n - 1 fastest oscillatory pairs of the n-coordinate arm."""
+    """(omega, zeta) of the oscillatory closed-loop modes with tau = Kp (theta_d - theta) + Kd (...),
+    slowest first. With a joint PD the rigid and flexible motions mix: the slowest pair is the
+    first flexible (clamped-like) mode when the gains are soft, as in the papers' scenarios."""
     A, b = state_space(arm["M"], arm["D"], arm["K"], arm["B"])
-    n = len(arm["B"])
     gain = np.concatenate([Kp * arm["C_joint"], Kd * arm["C_joint"]])
     lam = np.linalg.eigvals(A - np.outer(b, gain))
     pairs = lam[lam.imag > 1e-9]
     if np.any(lam.real > 1e-9):
         raise PlannerError(f"rigid command: the closed loop with Kp = {Kp}, Kd = {Kd} is unstable")
-    if len(pairs) < n - 1:
-        raise PlannerError(f"rigid command: {len(pairs)} oscillatory closed-loop modes for {n - 1} flexible ones")
-    pairs = np.sort_complex(pairs[np.argsort(np.abs(pairs))][-(n - 1):])
+    if len(pairs) == 0:
+        raise PlannerError(f"rigid command: the closed loop with Kp = {Kp}, Kd = {Kd} has no oscillatory mode")
     pairs = pairs[np.argsort(np.abs(pairs))]
     return [(float(abs(s)), float(-s.real / abs(s))) for s in pairs]
 

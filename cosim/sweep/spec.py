@@ -311,11 +311,11 @@ def _assign(axis, nominal, key, value, exponent):
     head, _, name = key.partition(".")
     prefix = "planner." if head == "planner" else f"components.{head}.parameters."
     if axis.relative:
-        return {prefix + n: v * value ** exponent for n, v in nominal.items()}
+        return {prefix + n: float(v * value ** exponent) for n, v in nominal.items()}
     if len(nominal) != 1:
         raise SweepError(f"key '{key}' is an array of {len(nominal)} elements: vary it by a factor (0.9x) "
                          f"or name one element ({next(iter(nominal))})")
-    return {prefix + next(iter(nominal)): value}
+    return {prefix + next(iter(nominal)): float(value)}
 
 
 def plan_runs(spec, fmu_dir):

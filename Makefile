@@ -42,6 +42,7 @@ plots: $(VENV)/.installed
 	$(COSIM) run $(if $(SCENARIO),$(SCENARIO),--all) > /dev/null
 	-$(COSIM) compare $(if $(SCENARIO),$(SCENARIO),--all)
 	$(PY) -c 'from cosim.reports.flexible import plot_all; print(*plot_all(), sep="\n")'
+	$(PY) -c 'from cosim.reports.shaping import plot; print(plot())'
 
 bench: $(VENV)/.installed
 	$(PY) bench/run.py

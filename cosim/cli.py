@@ -186,7 +186,7 @@ def _row_line(row):
 
 
 REPORTS = ["cosim.reports.elastic_joint:main", "cosim.reports.flexible:table", "cosim.analysis.hybrid_report:report",
-           "cosim.reports.flexarm:report"]
+           "cosim.reports.flexarm:report", "cosim.reports.shaping:report"]
 
 
 def _report(args):

@@ -13,6 +13,7 @@
    then the peak RSS of 1e6- and 1e7-step OneLink runs (1e-5 s, output_interval 100, goal < 300 MB).
 5. The stable inversions (bench/flexible_inversion.py) and the FLEXARM end-effector inversion at
    N = 4 000 and 64 000 (bench/end_effector.py).
+5. Sweep scaling on dask.distributed (bench/sweep_scaling.py): 1 against 2 workers, cost per run.
 """
 
 import os
@@ -100,6 +101,7 @@ if __name__ == "__main__":
     import end_effector
     import flexible_inversion
     import scaling
+    import sweep_scaling
 
     main()
     scaling.main()
@@ -113,3 +115,5 @@ if __name__ == "__main__":
     flexible_inversion.main()
     print()
     end_effector.main()
+    print()
+    sweep_scaling.main()

@@ -28,7 +28,8 @@ __all__ = ["SweepResult", "run_sweep", "write_table", "read_table", "local_clien
 
 @dataclass
 class SweepResult:
-    """Rows (in run order), the CSV and plot written, the wall time and the number of workers."""
+    """Rows (in run order), the CSV and plot written, the wall time of the runs (from the first
+    submission to the last row, the cluster already up) and the number of workers."""
 
     rows: list
     columns: list
@@ -53,7 +54,7 @@ def local_client(workers=None, scheduler=None):
             yield client
         return
     n = int(workers or os.cpu_count() or 1)
-    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
                       silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
         yield client
 
@@ -113,9 +114,9 @@ def run_sweep(spec, out=None, fmu_dir=None, workers=None, scheduler=None, client
     fmu_dir = Path(fmu_dir or FMUS)
     runs = plan_runs(spec, fmu_dir)
     _prepare(spec, fmu_dir)
-    begin = time.perf_counter()
     with contextlib.nullcontext(client) if client is not None else local_client(workers, scheduler) as c:
         n_workers = len(c.scheduler_info().get("workers", {}))
+        begin = time.perf_counter()
         rows = _collect(c, runs, fmu_dir, on_row)
     wall = time.perf_counter() - begin
     columns = row_columns(rows, [a.name for a in spec.axes])

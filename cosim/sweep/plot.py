@@ -36,7 +36,7 @@ def _lines(rows, x, axes):
             ax.plot(failed, [0.0] * len(failed), "kx", ms=6)
         ax.set_ylabel(metric.replace("_", " "))
         ax.grid(True, alpha=0.3)
-    if metrics[0] == "residual_vibration":
+    if metrics[0] == "residual_vibration" and any(_value(r, metrics[0]) > 0 for r in rows):
         panels[0, 0].set_yscale("log")
     panels[0, 0].legend(fontsize=8)
     panels[-1, 0].set_xlabel(x)

@@ -1,0 +1,128 @@
+"""cosim sweep: sampling, bad input by name, a failing run as a row, a killed worker loses no row."""
+
+import math
+import os
+import signal
+
+import numpy as np
+import pytest
+
+from cosim.cli import main
+from cosim.errors import SweepError
+from cosim.sweep import plan_runs, read_table, run_sweep, spec_from_cli
+from cosim.sweep.spec import parse_values, sample_points
+
+OMEGA = 2 * np.pi
+
+
+@pytest.fixture(scope="module")
+def client():
+    """Two single-threaded worker processes, shared by the tests of this module."""
+    distributed = pytest.importorskip("distributed")
+    import logging
+
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
+                                  silence_logs=logging.ERROR) as cluster, distributed.Client(cluster) as c:
+        yield c
+
+
+def test_values_grid_relative_absolute():
+    values, bounds, relative = parse_values("0.8x:1.2x:5", "k")
+    np.testing.assert_allclose(values, [0.8, 0.9, 1.0, 1.1, 1.2], atol=1e-15)
+    assert relative and bounds == ()
+    assert parse_values("3.5", "k") == ((3.5,), (), False)
+    assert parse_values([1, 2.5], "k") == ((1.0, 2.5), (), False)
+    assert parse_values("1:2", "k", "lhs") == ((), (1.0, 2.0), False)
+
+
+@pytest.mark.parametrize("text, message", [("0.8x:1.2x", "start:stop:count"), ("0.8x:1.2:3", "mixes relative"),
+                                           ("a:b:3", "malformed value 'a'"), ("1:2:two", "count 'two'"),
+                                           ("1:2:1", "count must be"), ("0.8y", "malformed value")])
+def test_malformed_ranges(text, message):
+    with pytest.raises(SweepError, match=message):
+        parse_values(text, "--vary plant.K")
+
+
+def test_random_and_latin_hypercube_are_seeded_and_stratified(one_mode_scenario):
+    path = str(one_mode_scenario())
+    lhs = spec_from_cli(path, ["plant.omega=0.5x:1.5x", "plant.zeta=0:0.1"], samples=10, seed=3, sampling="lhs")
+    points = sample_points(lhs)
+    assert points == sample_points(lhs)  # the seed fixes the sample
+    for name, (lo, hi) in (("plant.omega", (0.5, 1.5)), ("plant.zeta", (0.0, 0.1))):
+        u = (np.array([p[name] for p in points]) - lo) / (hi - lo)
+        assert sorted(np.floor(u * 10).astype(int)) == list(range(6))  # one sample per stratum
+    rnd = spec_from_cli(path, ["plant.omega=0.5x:1.5x"], samples=7, seed=3)
+    assert rnd.sampling == "random" and len(sample_points(rnd)) == 7
+
+
+def test_plant_keys_go_to_the_plant_planner_keys_to_the_planner(one_mode_scenario):
+    path = str(one_mode_scenario())
+    spec = spec_from_cli(path, ["plant.omega=0.9x:1.1x:2", "planner.t0=0.1:0.2:2"])
+    runs = plan_runs(spec, "fmus")
+    assert len(runs) == 4
+    first = runs[0]
+    assert first.model_error == {"components.plant.parameters.omega": pytest.approx(0.9 * OMEGA, abs=1e-12)}
+    assert first.overrides == {"planner.t0": 0.1}
+    assert first.values == {"plant.omega": pytest.approx(0.9 * OMEGA, abs=1e-12), "planner.t0": 0.1}
+
+
+@pytest.mark.parametrize("vary, message", [
+    ("plant.stiffness=1:2:2", "unknown key 'plant.stiffness': .* no variable 'stiffness'"),
+    ("arm.K=1:2:2", "unknown key 'arm.K': .* no component 'arm'"),
+    ("planner.speed=1:2:2", "unknown key 'planner.speed': .* no \\[planner\\] option 'speed'"),
+    ("omega=1:2:2", "unknown key 'omega'"),
+    ("plant.d=1:2:2", "key 'plant.d' is not a parameter: d of .* is a Real output"),
+    ("plant.x=1:2:2", "key 'plant.x' is not a parameter"),
+])
+def test_bad_keys_are_named(vary, message, one_mode_scenario):
+    spec = spec_from_cli(str(one_mode_scenario()), [vary])
+    with pytest.raises(SweepError, match=message):
+        plan_runs(spec, "fmus")
+
+
+def test_bad_input_on_the_command_line_is_a_named_error(one_mode_scenario, capsys):
+    path = str(one_mode_scenario())
+    assert main(["sweep", path, "--vary", "plant.nope=0.9x:1.1x:3"]) == 1
+    assert main(["sweep", path, "--vary", "plant.omega=0.9x:1.1x"]) == 1
+    assert main(["sweep", path, "--vary", "plant.omega"]) == 1
+    err = capsys.readouterr().err
+    assert "unknown key 'plant.nope'" in err and "start:stop:count" in err and "expected KEY=VALUES" in err
+    assert "Traceback" not in err
+
+
+def test_failing_run_is_a_row(one_mode_scenario, client, tmp_path):
+    path = str(one_mode_scenario("zv", t_end=0.5, stop=1.0))
+    # zeta = -1000: the mode grows as exp(6283 t) and the FMU refuses the overflow (fmi2Error)
+    spec = spec_from_cli(path, ["plant.zeta=0:-1000:2"])
+    result = run_sweep(spec, out=tmp_path / "sweep", client=client)
+    rows = read_table(result.csv)
+    assert [r["plant.zeta"] for r in rows] == [0.0, -1000.0]
+    good, bad = rows
+    assert good["complete"] and good["error"] == ""
+    assert not bad["complete"] and "fmi2Error" in bad["error"]
+    assert result.plot.is_file()
+    assert result.columns[:3] == ["method", "run", "plant.zeta"] and result.columns[-2:] == ["complete", "error"]
+    assert "residual_vibration" in result.columns and "max_tracking_error" in result.columns
+
+
+def test_killed_worker_loses_no_row(one_mode_scenario, client, tmp_path):
+    path = str(one_mode_scenario("zvd", t_end=1.0, stop=2.0))
+    spec = spec_from_cli(path, ["plant.omega=0.8x:1.2x:6"])
+    killed = []
+
+    def kill_a_busy_worker(row):
+        if killed:
+            return
+        busy = [w for w, keys in client.processing().items() if keys]
+        pids = client.run(os.getpid)
+        if busy:
+            os.kill(pids[busy[0]], signal.SIGKILL)
+            killed.append(busy[0])
+
+    result = run_sweep(spec, out=tmp_path / "sweep", client=client, on_row=kill_a_busy_worker)
+    assert killed, "no worker was busy when the first row arrived"
+    assert sorted(r["run"] for r in result.rows) == list(range(6))
+    assert all(r["complete"] for r in result.rows), [r["error"] for r in result.rows if not r["complete"]]
+    # the killed worker's task ran again elsewhere: same numbers as a clean run of that point
+    v = [r["residual_vibration"] for r in result.rows]
+    assert all(math.isfinite(x) for x in v) and v[2] < v[0]

@@ -159,10 +159,11 @@ def _table_fmu(args):
 def _sweep(args):
     from cosim.scenario import SCENARIO_DIR
     from cosim.sweep import SWEEP_DIR, load_sweep, run_sweep, spec_from_cli
+    from cosim.sweep.spec import is_sweep_file
     from cosim.runner import RESULTS
 
     name = args.name
-    is_sweep = (SWEEP_DIR / f"{name}.toml").is_file() or (name.endswith(".toml") and "sweeps" in name)
+    is_sweep = (SWEEP_DIR / f"{name}.toml").is_file() or is_sweep_file(name)
     if is_sweep and args.vary:
         raise SweepError(f"{name} is a sweep file; --vary applies to a scenario")
     if is_sweep and (SCENARIO_DIR / f"{name}.toml").is_file():

@@ -50,7 +50,7 @@ def test_random_and_latin_hypercube_are_seeded_and_stratified(one_mode_scenario)
     assert points == sample_points(lhs)  # the seed fixes the sample
     for name, (lo, hi) in (("plant.omega", (0.5, 1.5)), ("plant.zeta", (0.0, 0.1))):
         u = (np.array([p[name] for p in points]) - lo) / (hi - lo)
-        assert sorted(np.floor(u * 10).astype(int)) == list(range(6))  # one sample per stratum
+        assert sorted(np.floor(u * 10).astype(int)) == list(range(10))  # one sample per stratum
     rnd = spec_from_cli(path, ["plant.omega=0.5x:1.5x"], samples=7, seed=3)
     assert rnd.sampling == "random" and len(sample_points(rnd)) == 7
 
@@ -126,3 +126,17 @@ def test_killed_worker_loses_no_row(one_mode_scenario, client, tmp_path):
     # the killed worker's task ran again elsewhere: same numbers as a clean run of that point
     v = [r["residual_vibration"] for r in result.rows]
     assert all(math.isfinite(x) for x in v) and v[2] < v[0]
+
+
+def test_plots_one_and_two_varied_columns(tmp_path, one_mode_scenario):
+    from cosim.sweep.plot import plot_sweep
+
+    path = str(one_mode_scenario())
+    rows = [{"method": m, "run": k, "plant.omega": w, "planner.t0": t, "residual_vibration": w * t,
+             "max_tracking_error": 1.0, "complete": k != 2, "error": ""}
+            for m in ("a", "b") for k, (w, t) in enumerate([(1.0, 0.1), (2.0, 0.1), (1.0, 0.2), (2.0, 0.2)])]
+    two = spec_from_cli(path, ["plant.omega=1:2:2", "planner.t0=0.1:0.2:2"])
+    one = spec_from_cli(path, ["plant.omega=1:2:2"])
+    for spec, name in ((two, "heat.png"), (one, "lines.png")):
+        out = plot_sweep(rows, spec, tmp_path / name)
+        assert out.stat().st_size > 10_000

@@ -38,7 +38,7 @@ from cosim.errors import SweepError
 from cosim.scenario import load_scenario
 
 __all__ = ["Axis", "Method", "Run", "SweepSpec", "parse_values", "load_sweep", "sweep_names", "spec_from_cli",
-           "sample_points", "nominal_values", "plan_runs", "SWEEP_DIR", "SAMPLINGS"]
+           "is_sweep_file", "sample_points", "nominal_values", "plan_runs", "SWEEP_DIR", "SAMPLINGS"]
 
 SWEEP_DIR = Path(__file__).resolve().parents[1] / "sweeps"
 SAMPLINGS = ("grid", "random", "lhs")
@@ -141,6 +141,17 @@ def _range(items, numbers, where, text, sampling):
 def sweep_names(directory=SWEEP_DIR):
     """Names of the shipped sweeps (file stems), sorted."""
     return sorted(p.stem for p in Path(directory).glob("*.toml"))
+
+
+def is_sweep_file(path):
+    """True for a readable .toml file with [[vary]] (a sweep, not a scenario)."""
+    path = Path(path)
+    if path.suffix != ".toml" or not path.is_file():
+        return False
+    try:
+        return "vary" in tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError:
+        return False
 
 
 def load_sweep(name_or_path, directory=SWEEP_DIR):

@@ -140,3 +140,40 @@ def test_plots_one_and_two_varied_columns(tmp_path, one_mode_scenario):
     for spec, name in ((two, "heat.png"), (one, "lines.png")):
         out = plot_sweep(rows, spec, tmp_path / name)
         assert out.stat().st_size > 10_000
+
+
+def test_shipped_sweeps_plan_41_points_per_method():
+    from cosim.runner import FMUS
+    from cosim.sweep import load_sweep, sweep_names
+
+    fmu_dir = FMUS  # built when missing
+    assert {"deluca_stiffness", "kwonbook_stiffness"} <= set(sweep_names())
+    for name, key in (("deluca_stiffness", "components.plant.parameters.omega[1]"),
+                      ("kwonbook_stiffness", "components.plant.parameters.K[2,2]")):
+        spec = load_sweep(name)
+        runs = plan_runs(spec, fmu_dir)
+        assert len(runs) == 41 * len(spec.methods) == 205
+        stiff = [r for r in runs if r.method == "zvd"]
+        assert stiff[0].values["stiffness"] == pytest.approx(0.8) and stiff[20].values["stiffness"] == pytest.approx(1.0)
+        # the stiffness reaches the plant only; a frequency scales with its square root
+        ratio = stiff[0].model_error[key] / stiff[20].model_error[key]
+        assert ratio == pytest.approx(np.sqrt(0.8) if "omega" in key else 0.8, rel=1e-12)
+        assert not any(k.startswith("components.plant") for k in stiff[0].overrides)
+
+
+@pytest.mark.parametrize("text, message", [
+    ('scenario = "x"\nspeed = 1\n[[vary]]\nkey = "plant.K"\nvalues = "1:2:2"\n', "unknown key\\(s\\) speed"),
+    ('scenario = "x"\n', "at least one \\[\\[vary\\]\\]"),
+    ('[[vary]]\nkey = "plant.K"\nvalues = "1:2:2"\n', "needs 'scenario'"),
+    ('scenario = "x"\n[[vary]]\nname = "s"\nvalues = "1:2:2"\nscale = { "plant.K" = 1 }\n', "takes factors"),
+    ('scenario = "x"\nsampling = "lhs"\n[[vary]]\nkey = "plant.K"\nvalues = "1:2"\n', "needs samples"),
+    ('scenario = "x"\n[[vary]]\nkey = "plant.K"\nvalues = "1:2:2"\nvalue = 3\n', "unknown key\\(s\\) value"),
+    ('scenario = \n', "sweep.toml"),
+])
+def test_bad_sweep_files_are_named(text, message, tmp_path):
+    from cosim.sweep import load_sweep
+
+    path = tmp_path / "sweep.toml"
+    path.write_text(text)
+    with pytest.raises(SweepError, match=message):
+        load_sweep(path)

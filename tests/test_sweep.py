@@ -10,7 +10,8 @@ import pytest
 from cosim.cli import main
 from cosim.errors import SweepError
 from cosim.sweep import plan_runs, read_table, run_sweep, spec_from_cli
-from cosim.sweep.spec import parse_values, sample_points
+from cosim.sweep.runs import sample_points
+from cosim.sweep.spec import parse_values
 
 OMEGA = 2 * np.pi
 

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from cosim.errors import SweepError
 from cosim.scenario import load_scenario
-from cosim.sweep.spec import plan_runs
+from cosim.sweep.runs import plan_runs
 from cosim.sweep.task import error_row, row_columns, run_task
 from cosim.traces.io import atomic_path
 

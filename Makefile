@@ -28,6 +28,7 @@ test: $(VENV)/.installed
 
 cosim: $(VENV)/.installed
 	$(COSIM) run $(if $(SCENARIO),$(SCENARIO),--all)
+	$(if $(SCENARIO),,$(COSIM) sweep deluca_stiffness && $(COSIM) sweep kwonbook_stiffness)
 	$(if $(SCENARIO),,$(COSIM) report)
 
 regress: $(VENV)/.installed

@@ -94,3 +94,20 @@ def test_shapers_on_one_mode_fmu(kind, one_mode_scenario, tmp_path):
         # ptp after the move = 2 V: the closed form, through the FMU, the master and the metric
         v = metrics["residual_vibration"] * peak / 2
         assert v == pytest.approx(CLOSED[kind](1 + error), abs=1e-3)
+
+
+def test_comparison_table_says_where_the_paper_loses():
+    from cosim.reports.shaping import POINTS, format_table, losses
+
+    rows = []
+    for f in POINTS:
+        err = abs(f - 1)
+        for method, v in (("paper", 2 * err), ("zv", 0.05 + err / 4), ("zvd", 0.3), ("ei", 0.1)):
+            rows.append({"method": method, "stiffness": f, "residual_vibration": v, "max_tracking_error": 0.01,
+                         "move_time": 2.0, "complete": not (method == "ei" and f == 1.2)})
+    lost = losses(rows, "paper")
+    # paper 0.2 at +-10 %: ZV 0.075 and EI 0.1 are below; at +-20 % (0.4): all three (EI failed at +20 %)
+    assert lost == {0.8: ["ZV", "ZVD", "EI"], 0.9: ["ZV", "EI"], 1.1: ["ZV", "EI"], 1.2: ["ZV", "ZVD"]}
+    text = format_table("arm", rows, "paper")
+    assert "| ei | residual vibration (-) | 0.1 | 0.1 | 0.1 | 0.1 | failed |" in text
+    assert "+20 % (ZV, ZVD)" in text and "+0 %" not in text.split("shaper at:")[1]

@@ -8,6 +8,7 @@ as results/shaping_comparison.md; :func:`plot` writes results/plots/shaping_comp
 """
 
 import math
+import time
 from pathlib import Path
 
 from cosim.runner import RESULTS
@@ -62,11 +63,11 @@ def losses(rows, paper):
     return out
 
 
-def format_table(title, rows, paper):
+def format_table(title, rows, paper, source=""):
     """Markdown: one line per method and quantity, one column per stiffness point."""
     methods = list(dict.fromkeys(r["method"] for r in rows))
     head = "| method | quantity | " + " | ".join(f"{100 * (f - 1):+.0f} %" for f in POINTS) + " |"
-    lines = [f"### {title}", "", head, "|" + "---|" * (len(POINTS) + 2)]
+    lines = [f"### {title}", ""] + ([f"From {source}.", ""] if source else []) + [head, "|" + "---|" * (len(POINTS) + 2)]
     for method in methods:
         for key, (label, unit) in QUANTITIES.items():
             cells = [_cell(_at(rows, method, f), key) for f in POINTS]
@@ -89,7 +90,9 @@ def report(results=RESULTS, run=True):
     for title, (name, paper) in ARMS.items():
         rows = sweep_rows(name, results, run)
         status |= 0 if all(r["complete"] for r in rows) else 1
-        parts.append(format_table(title, rows, paper))
+        source = Path(results) / "sweeps" / name / "sweep.csv"
+        stamp = time.strftime("%Y-%m-%d %H:%M", time.localtime(source.stat().st_mtime))
+        parts.append(format_table(title, rows, paper, f"{source} ({len(rows)} runs, written {stamp})"))
     text = ("## Feedforward against input shaping, stiffness -20 % .. +20 % (planners nominal)\n\n"
             "Residual vibration: peak-to-peak deformation after the move over its peak during it (max over "
             "modes); move time: from the motion start t0 to the end of the command (the shaped command is "

@@ -178,3 +178,20 @@ def test_bad_sweep_files_are_named(text, message, tmp_path):
     path.write_text(text)
     with pytest.raises(SweepError, match=message):
         load_sweep(path)
+
+
+def test_a_run_that_raises_is_a_row(monkeypatch, tmp_path):
+    from cosim.sweep.spec import Run
+    from cosim.sweep.task import run_task
+
+    run = Run("m", 3, {"plant.omega": 1.0}, {}, {}, str(tmp_path / "missing.toml"))
+    row = run_task(run, "fmus")
+    assert row["complete"] is False and row["run"] == 3 and row["plant.omega"] == 1.0
+    assert row["error"].startswith("ScenarioError: unknown scenario")
+
+    def broken(*args, **kwargs):
+        return 1 / 0
+
+    monkeypatch.setattr("cosim.runner.run_scenario", broken)
+    row = run_task(run, "fmus")
+    assert row["complete"] is False and row["error"].startswith("unexpected ZeroDivisionError: division by zero")

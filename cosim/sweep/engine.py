@@ -42,7 +42,8 @@ class SweepResult:
 @contextlib.contextmanager
 def local_client(workers=None, scheduler=None):
     """A dask Client: on ``scheduler`` (an address) or on a new LocalCluster of ``workers``
-    single-threaded processes (default: one per core)."""
+    single-threaded processes (default: one per core). The cluster logs only critical messages: a
+    failed run is a row, and a worker that dies is restarted by its nanny and its tasks rescheduled."""
     from distributed import Client, LocalCluster
 
     if scheduler:
@@ -55,7 +56,7 @@ def local_client(workers=None, scheduler=None):
         return
     n = int(workers or os.cpu_count() or 1)
     with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
-                      silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+                      silence_logs=logging.CRITICAL) as cluster, Client(cluster) as client:
         yield client
 
 

@@ -96,7 +96,9 @@ def report(results=RESULTS, run=True):
     text = ("## Feedforward against input shaping, stiffness -20 % .. +20 % (planners nominal)\n\n"
             "Residual vibration: peak-to-peak deformation after the move over its peak during it (max over "
             "modes); move time: from the motion start t0 to the end of the command (the shaped command is "
-            "longer by the shaper's duration).\n\n" + "\n\n".join(parts))
+            "longer by the shaper's duration). The residual vibration is relative to each method's own peak "
+            "deformation during the move (the papers' laws deform the arm on purpose); the tracking error of a "
+            "shaped command is taken against its own, shaped, motion.\n\n" + "\n\n".join(parts))
     print(text)
     target = Path(results) / "shaping_comparison.md"
     with atomic_path(target) as tmp:

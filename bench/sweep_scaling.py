@@ -38,21 +38,28 @@ def _timed_sweep(workers):
         up = time.perf_counter() - start
         result = run_sweep(_spec(), client=client)
     assert all(r["complete"] for r in result.rows), [r["error"] for r in result.rows]
-    return up, result.wall_time_s
+    busy = sum(r["task_wall_s"] for r in result.rows) / result.wall_time_s
+    cpu = sum(r["task_cpu_s"] for r in result.rows) / len(result.rows)
+    return up, result.wall_time_s, busy, cpu
 
 
 def main():
     print(f"sweep scaling: {RUNS} runs of fl1_shaped (ZVD), LocalCluster, one thread per worker")
     print(f"  load average before: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
-    up1, t1 = _timed_sweep(1)
-    up2, t2 = _timed_sweep(2)
-    print(f"  1 worker:  {t1:7.2f} s for the runs (start-up {up1:.1f} s)")
-    print(f"  2 workers: {t2:7.2f} s for the runs (start-up {up2:.1f} s)")
+    up1, t1, busy1, cpu1 = _timed_sweep(1)
+    up2, t2, busy2, cpu2 = _timed_sweep(2)
+    for n, t, up, busy in ((1, t1, up1, busy1), (2, t2, up2, busy2)):
+        print(f"  {n} worker{'s' if n > 1 else ' '}: {t:7.2f} s for the runs (start-up {up:.1f} s), "
+              f"tasks in flight on average {busy:.2f}")
     print(f"  ratio 1 worker / 2 workers: {t1 / t2:.2f} (goal >= 1.7)")
     print(f"  load average after: {os.getloadavg()[0]:.2f}")
     per_run = t1 / RUNS
-    print(f"  cost per run (1 worker): {per_run:.3f} s; 10 000 runs on 64 cores at that cost: "
-          f"{10_000 * per_run / 64:.0f} s = {10_000 * per_run / 64 / 60:.1f} min (perfect scaling, no start-up)")
+    cpu = min(cpu1, cpu2)
+    print(f"  cost per run: {per_run:.3f} s wall on 1 worker, {cpu:.3f} s CPU (the CPU time does not grow "
+          f"with the load of other processes)")
+    for label, cost in (("wall", per_run), ("CPU", cpu)):
+        print(f"  10 000 runs on 64 cores at the {label} cost: {10_000 * cost / 64:.0f} s = "
+              f"{10_000 * cost / 64 / 60:.1f} min (perfect scaling, no start-up)")
 
 
 if __name__ == "__main__":

@@ -2,6 +2,7 @@
 
 import math
 import tempfile
+import time
 import traceback
 
 from cosim.errors import CosimError
@@ -31,10 +32,19 @@ def run_task(run, fmu_dir):
     """Run one :class:`~cosim.sweep.spec.Run` and return its row.
 
     A run that raises becomes a row with ``complete = False`` and the error: the project's errors
-    by their message, anything else with its type and the last line of its traceback.
+    by their message, anything else with its type and the last line of its traceback. The row
+    also holds the task's wall and CPU time (plan, co-simulation, metrics, files): its cost.
     """
     from cosim.runner import run_scenario
 
+    wall, cpu = time.perf_counter(), time.process_time()
+    row = _run(run, fmu_dir, run_scenario)
+    row["task_wall_s"] = time.perf_counter() - wall
+    row["task_cpu_s"] = time.process_time() - cpu
+    return row
+
+
+def _run(run, fmu_dir, run_scenario):
     try:
         with tempfile.TemporaryDirectory(prefix="cosim-sweep-") as results:
             metrics = run_scenario(run.scenario, results=results, fmu_dir=fmu_dir,
@@ -53,9 +63,10 @@ def run_task(run, fmu_dir):
 
 
 def row_columns(rows, varied):
-    """Column order: method, run, the varied columns, the metrics (first seen), complete, error."""
-    head = ["method", "run", *varied]
+    """Column order: method, run, the varied columns, the metrics (first seen), the task's cost,
+    complete, error."""
+    head, tail = ["method", "run", *varied], ["task_wall_s", "task_cpu_s", "complete", "error"]
     metrics = []
     for row in rows:
-        metrics.extend(k for k in row if k not in head and k not in ("complete", "error") and k not in metrics)
-    return head + metrics + ["complete", "error"]
+        metrics.extend(k for k in row if k not in head and k not in tail and k not in metrics)
+    return head + metrics + tail

@@ -38,7 +38,7 @@ def test_values_grid_relative_absolute():
 
 @pytest.mark.parametrize("text, message", [("0.8x:1.2x", "start:stop:count"), ("0.8x:1.2:3", "mixes relative"),
                                            ("a:b:3", "malformed value 'a'"), ("1:2:two", "count 'two'"),
-                                           ("1:2:1", "count must be"), ("0.8y", "malformed value")])
+                                           ("1:2:1", "count must be"), ("0.8y", "malformed value"), ([], "no values")])
 def test_malformed_ranges(text, message):
     with pytest.raises(SweepError, match=message):
         parse_values(text, "--vary plant.K")

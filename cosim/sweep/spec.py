@@ -92,15 +92,16 @@ class SweepSpec:
 
 def parse_values(text, where, sampling="grid"):
     """``(values, bounds, relative)`` of a range string, one value or a list (see module doc)."""
-    items = text if isinstance(text, list) else [text]
-    if isinstance(text, str) and ":" in text:
-        items = text.split(":")
-    parsed = [_one_value(v, where, text) for v in items[:2 if isinstance(text, str) and ":" in text else None]]
+    is_range = isinstance(text, str) and ":" in text
+    items = text.split(":") if is_range else (list(text) if isinstance(text, list) else [text])
+    if not items:
+        raise SweepError(f"{where}: no values given")
+    parsed = [_one_value(v, where, text) for v in (items[:2] if is_range else items)]
     relative = {r for _, r in parsed}
     if len(relative) != 1:
         raise SweepError(f"{where}: '{text}' mixes relative (x) and absolute values")
     numbers = [v for v, _ in parsed]
-    if isinstance(text, str) and ":" in text:
+    if is_range:
         return (*_range(items, numbers, where, text, sampling), relative.pop())
     if sampling != "grid":
         raise SweepError(f"{where}: {sampling} sampling needs a range start:stop (got '{text}')")

@@ -111,3 +111,11 @@ def test_comparison_table_says_where_the_paper_loses():
     text = format_table("arm", rows, "paper")
     assert "| ei | residual vibration (-) | 0.1 | 0.1 | 0.1 | 0.1 | failed |" in text
     assert "+20 % (ZV, ZVD)" in text and "+0 %" not in text.split("shaper at:")[1]
+
+
+def test_unknown_planner_key_is_refused(one_mode_scenario, tmp_path):
+    from cosim.errors import ScenarioError
+
+    path = one_mode_scenario()
+    with pytest.raises(ScenarioError, match="shapr"):
+        run_scenario(str(path), results=tmp_path, overrides={"planner.shapr": "zvd"})

@@ -144,7 +144,7 @@ def test_plots_one_and_two_varied_columns(tmp_path, one_mode_scenario):
 
 
 def test_shipped_sweeps_plan_41_points_per_method():
-    from cosim.runner import FMUS
+    from cosim.fmus import FMUS
     from cosim.sweep import load_sweep, sweep_names
 
     fmu_dir = FMUS  # built when missing

@@ -67,7 +67,7 @@ def closed_loop_modes(arm, Kp, Kd):
 
 
 def _gains(scenario, fmu_dir, name):
-    from cosim.runner import fmu_path
+    from cosim.fmus import fmu_path
 
     comp = scenario["components"].get(name)
     if comp is None:
@@ -124,7 +124,7 @@ def rigid(scenario, fmu_dir):
     (closed-loop flexible modes to shape, 1 = slowest) or frequency / damping, profile
     (polynomial: theta0, theta1, T, r | kwon_book: distance, t_f, P), t0 (motion start).
     """
-    from cosim.runner import fmu_path
+    from cosim.fmus import fmu_path
 
     cfg = scenario["planner"]
     plant = scenario["components"][cfg["plant"]]
@@ -143,7 +143,7 @@ def rigid(scenario, fmu_dir):
 def step(scenario, fmu_dir):
     """Planner ``cosim.planner.shaping:step``: a unit step at t0 (``height``), shaped for the plant's
     ``omega`` and ``zeta`` parameters (a one-mode plant) or the given frequency / damping."""
-    from cosim.runner import fmu_path
+    from cosim.fmus import fmu_path
 
     cfg = scenario["planner"]
     if "frequency" in cfg:

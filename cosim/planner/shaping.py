@@ -182,3 +182,9 @@ def step(scenario, fmu_dir):
     from cosim.planner.shaped_commands import step as _step
 
     return _step(scenario, fmu_dir)
+
+
+# the [planner] keys each planner reads (unknown keys are refused by the runner)
+rigid.options = ("plant", "controller", "shaper", "tolerance", "modes", "frequency", "damping", "profile",
+                 "theta0", "theta1", "T", "r", "distance", "t_f", "P", "t0")
+step.options = ("plant", "shaper", "tolerance", "frequency", "damping", "height", "t0")

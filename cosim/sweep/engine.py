@@ -62,7 +62,7 @@ def local_client(workers=None, scheduler=None):
 
 def _prepare(spec, fmu_dir):
     """Build missing FMUs once, here, before the workers start (they would race for the same file)."""
-    from cosim.runner import fmu_path
+    from cosim.fmus import fmu_path
 
     for method in spec.methods:
         for comp in load_scenario(method.scenario)["components"].values():
@@ -110,7 +110,7 @@ def run_sweep(spec, out=None, fmu_dir=None, workers=None, scheduler=None, client
     -------
     SweepResult
     """
-    from cosim.runner import FMUS
+    from cosim.fmus import FMUS
 
     fmu_dir = Path(fmu_dir or FMUS)
     runs = plan_runs(spec, fmu_dir)

@@ -36,7 +36,7 @@ def nominal_values(scenario, key, fmu_dir):
     ``planner.<option>``: the scenario's option (must be present and numeric). ``<component>.<p>``:
     a parameter of the component's FMU (array parameters give all their elements).
     """
-    from cosim.runner import fmu_path
+    from cosim.fmus import fmu_path
 
     head, _, name = key.partition(".")
     if not name:

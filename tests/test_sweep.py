@@ -93,14 +93,14 @@ def test_bad_input_on_the_command_line_is_a_named_error(one_mode_scenario, capsy
 
 def test_failing_run_is_a_row(one_mode_scenario, client, tmp_path):
     path = str(one_mode_scenario("zv", t_end=0.5, stop=1.0))
-    # zeta = -1000: the mode grows as exp(6283 t) and the FMU refuses the overflow (fmi2Error)
+    # zeta = -1000: the mode grows as exp(6283 t) and the FMU refuses the overflow (fmi2Discard or fmi2Error)
     spec = spec_from_cli(path, ["plant.zeta=0:-1000:2"])
     result = run_sweep(spec, out=tmp_path / "sweep", client=client)
     rows = read_table(result.csv)
     assert [r["plant.zeta"] for r in rows] == [0.0, -1000.0]
     good, bad = rows
     assert good["complete"] and good["error"] == ""
-    assert not bad["complete"] and "fmi2Error" in bad["error"]
+    assert not bad["complete"] and "FMU 'plant' returned fmi2" in bad["error"]
     assert result.plot.is_file()
     assert result.columns[:3] == ["method", "run", "plant.zeta"] and result.columns[-2:] == ["complete", "error"]
     assert "residual_vibration" in result.columns and "max_tracking_error" in result.columns

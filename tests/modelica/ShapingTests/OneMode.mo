@@ -3,8 +3,8 @@ model OneMode "One mode driven through its spring by a command: x'' + 2 zeta ome
   parameter Real omega = 6.283185307179586 "natural frequency (rad/s)";
   parameter Real zeta = 0 "damping ratio";
   input Real u "command (the rest position of the mode)";
-  output Real x(start = 0) "position";
-  output Real dx(start = 0) "velocity";
+  output Real x(start = 0, fixed = true) "position";
+  output Real dx(start = 0, fixed = true) "velocity";
   output Real d "deformation x - u";
 equation
   der(x) = dx;

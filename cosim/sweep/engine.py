@@ -18,7 +18,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from cosim.errors import SweepError
-from cosim.scenario import load_scenario
 from cosim.sweep.runs import plan_runs
 from cosim.sweep.task import error_row, row_columns, run_task
 from cosim.traces.io import atomic_path
@@ -61,12 +60,22 @@ def local_client(workers=None, scheduler=None):
 
 
 def _prepare(spec, fmu_dir):
-    """Build missing FMUs once, here, before the workers start (they would race for the same file)."""
+    """Build missing or stale FMUs once, here, before the workers start (they would race for the
+    same file): every component's, and those a planner resolves itself (a nominal plan per method;
+    its failure is left to the runs, whose rows will say it)."""
+    from cosim.errors import CosimError
     from cosim.fmus import fmu_path
+    from cosim.runner import plan_scenario
+    from cosim.sweep.runs import method_scenario
 
     for method in spec.methods:
-        for comp in load_scenario(method.scenario)["components"].values():
+        scenario, _ = method_scenario(method)
+        for comp in scenario["components"].values():
             fmu_path(comp, fmu_dir)
+        try:
+            plan_scenario(scenario, fmu_dir)
+        except CosimError:
+            pass
 
 
 def _collect(client, runs, fmu_dir, on_row):

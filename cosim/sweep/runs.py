@@ -10,7 +10,7 @@ from cosim.errors import SweepError
 from cosim.scenario import load_scenario
 from cosim.sweep.spec import Run
 
-__all__ = ["sample_points", "nominal_values", "plan_runs"]
+__all__ = ["sample_points", "nominal_values", "method_scenario", "plan_runs"]
 
 
 def sample_points(spec):
@@ -84,7 +84,7 @@ def _number(value, key):
     return out
 
 
-def _method_scenario(method):
+def method_scenario(method):
     """The scenario of a method with its variant and overrides applied, and those dotted keys."""
     base = load_scenario(method.scenario)
     dotted = {}
@@ -122,7 +122,7 @@ def plan_runs(spec, fmu_dir):
     points = sample_points(spec)
     runs = []
     for method in spec.methods:
-        scenario, dotted = _method_scenario(method)
+        scenario, dotted = method_scenario(method)
         nominal = {key: nominal_values(scenario, key, fmu_dir) for a in spec.axes for key in a.scale}
         t0 = float((scenario.get("planner") or {}).get("t0", 0.0))
         for index, point in enumerate(points):

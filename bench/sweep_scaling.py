@@ -3,7 +3,7 @@ workers, measured side by side in one run (goal: 2 workers >= 1.7 x faster), the
 and what a 10 000-run sweep would take on 64 cores at that cost.
 
 The sweep: fl1_shaped (De Luca arm, ZVD-shaped rigid command, joint PD, 4 s at 1 ms) with the
-flexible frequencies scaled over 24 stiffness values. The time is the runs' phase only (the
+flexible frequencies scaled over 40 stiffness values. The time is the runs' phase only (the
 cluster and its workers are up and have imported the package); the start-up is printed apart.
 On a shared machine the ratio reads low when other processes take the second core: the load
 average is printed next to it.
@@ -20,7 +20,7 @@ from cosim.sweep.spec import Axis, Method, SweepSpec
 
 __all__ = ["main"]
 
-RUNS = 24
+RUNS = 40
 
 
 def _spec():

@@ -239,6 +239,13 @@ def _info(args):
     return 0
 
 
+def _scenario_doc(args):
+    from cosim.scenario_doc import REFERENCE_DOC, write_scenario_reference
+
+    print(f"wrote {write_scenario_reference(args.file or REFERENCE_DOC)}")
+    return 0
+
+
 def _parser():
     debug = argparse.ArgumentParser(add_help=False)
     debug.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
@@ -302,6 +309,9 @@ def _parser():
     info = sub.add_parser("info", help="an FMU's variables: causality, variability, type, unit, start")
     info.add_argument("target", help="a Modelica class (built when missing) or an .fmu file")
     info.set_defaults(func=_info)
+    doc = sub.add_parser("scenario-doc", help="write the scenario reference (docs/scenarios.md) from the schema")
+    doc.add_argument("file", nargs="?", help="where (default: docs/scenarios.md of the repository)")
+    doc.set_defaults(func=_scenario_doc)
     beam = sub.add_parser("beam-data", help="write the paper arms' modal data as FlexArms.Examples")
     beam.set_defaults(func=_beam_data)
     return parser

@@ -7,12 +7,13 @@ and ``tests/reference/<name>.csv`` (compared signals only, written by :func:`ble
 import json
 from pathlib import Path
 
-from cosim.errors import PlannerError, ScenarioError
+from cosim.errors import PlannerError, ScenarioError, WiringError
 from cosim.fmus import FMUS, fmu_path
 from cosim.master import System, simulate
 from cosim.master.system import Component
 from cosim.master.table import TableSource
 from cosim.scenario import REPO, Scenario, check_keys, load_scenario
+from cosim.scenario_schema import Key, check_planner_times, check_table
 from cosim.traces.compare import compare_traces, plot_comparison
 from cosim.traces.io import atomic_path, read_csv, to_structured, write_csv, write_strings
 from cosim.traces.metrics import compute_metrics
@@ -25,6 +26,7 @@ BUILTIN_PLANNERS = {"elastic_joint": "cosim.planner.elastic_joint_plans:tracking
                     "flexible_link": "cosim.planner.flexible_link:plan",
                     "kwon_book": "cosim.planner.kwon_book:plan",
                     "hybrid_planar": "cosim.analysis.hybrid_planner:plan"}
+PLANNER_KIND = Key("string", "a built-in planner or 'package.module:function'", required=True)
 RESULTS = REPO / "results"
 REFERENCES = REPO / "tests" / "reference"
 
@@ -43,15 +45,20 @@ def _planner_function(kind, scenario):
 
 
 def check_planner_keys(scenario):
-    """Refuse a [planner] key the planner does not declare (its ``options``; none declared: open)."""
+    """Refuse a [planner] key the planner does not declare (its ``options``; none declared: open),
+    a value that does not fit its declared :class:`~cosim.scenario_schema.Key`, a motion past stop."""
     planner = scenario.get("planner")
     if not planner:
         return
+    variant = scenario.name.partition(":")[2]
+    origin = f"{scenario.path}" + (f" (variant '{variant}')" if variant else "")
+    check_table(planner, {"kind": PLANNER_KIND}, "[planner]", origin)
     options = getattr(_planner_function(planner.get("kind"), scenario), "options", None)
     if options is not None:
-        variant = scenario.name.partition(":")[2]
-        origin = f"{scenario.path}" + (f" (variant '{variant}')" if variant else "")
         check_keys(planner, ("kind",) + tuple(options), "[planner]", origin)
+    if isinstance(options, dict):
+        check_table(planner, options, "[planner]", origin)
+        check_planner_times(planner, options, scenario.settings, origin)
 
 
 def plan_scenario(scenario, fmu_dir=FMUS):
@@ -103,6 +110,8 @@ def _simulate(scenario, fmu_dir, folder, engine=None, model_error=None):
                            output_interval=sim.get("output_interval", 1), sink=files)
             held = {t.name: t.time for t in system.tables.values() if t.interpolation == "hold"}
         files.commit()
+    except WiringError as exc:  # the master names the component and variable; this names the file
+        raise WiringError(f"{scenario.path}: {exc}") from None
     finally:
         files.discard()
     metrics = {}

@@ -23,24 +23,16 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from cosim.errors import ScenarioError
+from cosim.scenario_schema import TABLES, check_table, cross_check
 
 __all__ = ["Scenario", "load_scenario", "scenario_names", "check_keys", "validate", "SCHEMA",
            "SCENARIO_DIR", "REPO"]
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
-REQUIRED = ("simulation", "components", "connections")
 
-#: allowed keys per table; "components.*" is every [components.<name>], and so on
-SCHEMA = {
-    "": ("description", "simulation", "components", "tables", "connections", "planner", "metrics",
-         "compare", "variants"),
-    "simulation": ("start", "stop", "step", "algorithm", "order", "engine", "output_interval"),
-    "components.*": ("model", "fmu", "kind", "every", "parameters", "record", "tolerance"),
-    "tables.*": ("csv", "planner", "interpolation"),
-    "metrics": ("y", "y_d", "deformation", "torque", "T_end"),
-    "compare": ("signals", "atolx", "atoly", "rtolx", "rtoly"),
-}
+#: allowed keys per table; "components.*" is every [components.<name>] (types: scenario_schema.TABLES)
+SCHEMA = {pattern: tuple(spec) for pattern, spec in TABLES.items()}
 _PATH_KEYS = (("components", "fmu"), ("tables", "csv"))
 
 
@@ -77,19 +69,24 @@ def _table(settings, key, origin):
 
 
 def validate(settings, origin):
-    """Check every key of ``settings`` (except [planner] and parameters) against :data:`SCHEMA`."""
+    """Check every key and value of ``settings`` (except [planner] and parameters' names) against
+    the schema (:data:`cosim.scenario_schema.TABLES`), then the cross-checks."""
     check_keys(settings, SCHEMA[""], "the top level", origin)
+    check_table(settings, TABLES[""], "", origin)
     for section in ("simulation", "metrics", "compare"):
-        check_keys(_table(settings, section, origin), SCHEMA[section], f"[{section}]", origin)
-    _check_simulation(_table(settings, "simulation", origin), origin)
+        table = _table(settings, section, origin)
+        check_keys(table, SCHEMA[section], f"[{section}]", origin)
+        if section == "simulation":
+            _check_simulation(table, origin)  # the engine's keys, with their own messages
+        if section in settings:
+            check_table(table, TABLES[section], f"[{section}]", origin)
     for section in ("components", "tables"):
         for name, table in _table(settings, section, origin).items():
             if not isinstance(table, dict):
                 raise ScenarioError(f"{origin}: [{section}.{name}] must be a table")
             check_keys(table, SCHEMA[f"{section}.*"], f"[{section}.{name}]", origin)
-            if section == "components" and table.get("kind", "cs") not in ("cs", "me"):
-                raise ScenarioError(f"{origin}: [components.{name}] kind = {table['kind']!r}: use 'cs' "
-                                    "(Co-Simulation) or 'me' (Model Exchange)")
+            check_table(table, TABLES[f"{section}.*"], f"[{section}.{name}]", origin)
+    cross_check(settings, origin)
 
 
 def _check_simulation(sim, origin):
@@ -173,12 +170,6 @@ def load_scenario(name_or_path, directory=SCENARIO_DIR):
         settings = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{path}: {exc}") from None
-    missing = [k for k in REQUIRED if k not in settings]
-    if missing:
-        raise ScenarioError(f"{path}: missing key(s) {', '.join(missing)}")
-    for key in ("stop", "step"):
-        if key not in settings["simulation"]:
-            raise ScenarioError(f"{path}: [simulation] needs '{key}'")
     validate(settings, path)
     _resolve_paths(settings, path.parent, path)
     scenario = Scenario(path.stem, path, settings)

@@ -193,5 +193,5 @@ def test_unknown_component_kind_is_named(scenario_dir):
     path = _write(scenario_dir)
     path.write_text(path.read_text().replace("every = 1", 'kind = "modelexchange"'))
     with pytest.raises(ScenarioError, match=re.escape(f"{path}: [components.blow] kind = 'modelexchange': "
-                                                      "use 'cs' (Co-Simulation) or 'me' (Model Exchange)")):
+                                                      "must be one of cs, me (cs: Co-Simulation, me: Model Exchange)")):
         load_scenario(path)

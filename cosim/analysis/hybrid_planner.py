@@ -30,6 +30,7 @@ from fmpy import read_model_description
 from cosim.errors import PlannerError
 from cosim.fmus import fmu_path
 from cosim.planner.profiles import RestToRest
+from cosim.scenario_schema import Key
 
 __all__ = ["PARAMETERS", "plant_parameters", "reference_jets", "inverse_dynamics", "plan", "COLUMNS"]
 
@@ -132,5 +133,17 @@ def plan(scenario, fmu_dir):
     return table
 
 
-plan.options = ("plant", "model", "hold_aware", "reference", "smoothness", "y1", "y2", "output", "t0", "t1",
-                "amplitude")  # the [planner] keys it reads
+plan.options = {  # the [planner] keys it reads
+    "plant": Key("string", "the arm's component", default="plant"),
+    "model": Key("string", "`nominal`: invert the Modelica values, not the scenario's parameters",
+                 choices=("plant", "nominal"), default="plant"),
+    "hold_aware": Key("bool", "inverse at the middle of each sample", default=True),
+    "reference": Key("string", "desired outputs", choices=("rest_to_rest", "pulse"), default="rest_to_rest"),
+    "smoothness": Key("integer", "derivatives zero at both ends (the controller needs 4)", minimum=4, default=4),
+    "y1": Key("table", "rest-to-rest of output 1: {q0, q1, T, delay}"),
+    "y2": Key("table", "rest-to-rest of output 2: {q0, q1, T, delay}"),
+    "output": Key("integer", "pulse: the output (1 or 2)", minimum=1, maximum=2, default=1),
+    "t0": Key("number", "pulse: start (s)", minimum=0.0),
+    "t1": Key("number", "pulse: end (s)", minimum=0.0),
+    "amplitude": Key("number", "pulse: height of the 4th derivative of y_d"),
+}

@@ -16,6 +16,7 @@ from cosim.errors import PlannerError
 from cosim.fmus import fmu_path
 from cosim.planner.elastic_joint import Inversion, load_arm
 from cosim.planner.profiles import MultiJoint, RestToRest
+from cosim.scenario_schema import Key
 
 __all__ = ["tracking", "motor_trajectory", "equilibrium", "check_equilibrium", "table"]
 
@@ -101,8 +102,22 @@ def tracking(scenario, fmu_dir):
     return table(t, {k: ff[k] for k in ("tau_d", "theta_d", "dtheta_d", "q_d", "dq_d")})
 
 
-tracking.options = ("plant", "controller", "parameters", "q0", "q1", "theta1", "T", "smoothness", "mode",
-                    "hold_aware", "feedforward")  # the [planner] keys it reads
+_COMMON = {
+    "plant": Key("string", "the arm's component", required=True),
+    "controller": Key("string", "the controller's component (its `every` sets the table's sample)", required=True),
+    "parameters": Key("values", "the arm's parameters for the planner (default: the plant's)"),
+    "T": Key("number", "duration of the move (s); t0 + T <= stop", required=True, minimum=0.0, above=True),
+    "smoothness": Key("integer", "derivatives zero at both ends (profile degree 2 r + 1)", minimum=1, default=4),
+    "hold_aware": Key("bool", "torque = mean over each controller sample", default=True),
+}
+tracking.options = {  # the [planner] keys it reads
+    **_COMMON,
+    "q0": Key("numbers", "link angles at the start (rad), one per joint", required=True),
+    "q1": Key("numbers", "link angles at the end (rad)", required=True),
+    "theta1": Key("numbers", "motor angles at the end (rad), checked to be the equilibrium at q1"),
+    "mode": Key("string", "inversion model", choices=("exact", "reduced", "rigid"), default="exact"),
+    "feedforward": Key("bool", "false: PD alone on theta_d = q_d", default=True),
+}
 
 
 def _link_motion(arm, motor, q0, dq0, t_end):
@@ -144,5 +159,10 @@ def motor_trajectory(scenario, fmu_dir):
                      "q_d": states[: arm.n], "dq_d": states[arm.n:]})
 
 
-motor_trajectory.options = ("plant", "controller", "parameters", "theta0", "theta1", "T", "smoothness", "q0",
-                            "dq0", "hold_aware")  # the [planner] keys it reads
+motor_trajectory.options = {  # the [planner] keys it reads
+    **_COMMON,
+    "theta0": Key("numbers", "motor angles at the start (rad)", required=True),
+    "theta1": Key("numbers", "motor angles at the end (rad)", required=True),
+    "q0": Key("numbers", "link angles at the start (rad)", default=0.0),
+    "dq0": Key("numbers", "link velocities at the start (rad/s)", default=0.0),
+}

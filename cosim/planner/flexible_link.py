@@ -20,6 +20,7 @@ from scipy.integrate import solve_ivp
 
 from cosim.errors import PlannerError
 from cosim.fmus import fmu_path
+from cosim.scenario_schema import Key
 
 __all__ = ["fmu_parameters", "parameter_array", "ModalArm", "modal_arm_from_fmu", "flat_output_coefficients",
            "state_transform", "FlatOutputPlan", "plan_state_to_state", "joint_trajectory",
@@ -295,4 +296,12 @@ def plan(scenario, fmu_dir):
     return structured(cols)
 
 
-plan.options = ("plant", "controller", "theta0", "theta1", "T", "degree", "t0")  # the [planner] keys it reads
+plan.options = {  # the [planner] keys it reads
+    "plant": Key("string", "the arm's component", required=True),
+    "controller": Key("string", "the controller's component (its `every` sets the torque's sample)"),
+    "theta0": Key("number", "joint angle at the start (rad)", required=True),
+    "theta1": Key("number", "joint angle at the end (rad)", required=True),
+    "T": Key("number", "duration of the move (s); t0 + T <= stop", required=True, minimum=0.0, above=True),
+    "degree": Key("integer", "degree of the flat-output polynomial (default: the least that fits)", minimum=1),
+    "t0": Key("number", "start of the move (s)", minimum=0.0, default=0.0),
+}

@@ -16,6 +16,7 @@ from cosim.fmus import fmu_path
 from cosim.planner.flexible_link import fmu_parameters, parameter_array, structured
 from cosim.planner.rest_tails import default_duration, state_space, with_rest_tails
 from cosim.planner.stable_inversion import InversionResult, InverseSystem, invert_time_domain, truncation_window
+from cosim.scenario_schema import Key
 
 __all__ = ["AccelerationProfile", "arm_matrices", "inverse_trajectories", "discrete_lq_gain", "plan"]
 
@@ -240,6 +241,25 @@ def plan(scenario, fmu_dir):
     return structured(cols)
 
 
-plan.options = ("controller", "case", "distance", "t_f", "P", "t0", "inverse_model", "oversampling",
-                "truncation", "window", "tails", "tail_duration",
-                "lq_q", "lq_r")  # the [planner] keys it reads (lq_q, lq_r document the LQ gain, checked by the tests)
+plan.options = {  # the [planner] keys it reads (lq_q, lq_r document the LQ gain, checked by the tests)
+    "controller": Key("string", "the controller's component (its `every` sets the table's sample)"),
+    "case": Key("string", "which feedforward", choices=("open_loop", "step", "nominal", "inverse"),
+                default="inverse"),
+    "distance": Key("number", "tip angle of the move (rad)", required=True),
+    "t_f": Key("number", "duration of the move (s); t0 + t_f <= stop", required=True, minimum=0.0, above=True),
+    "P": Key("number", "acceleration profile's ramp fraction (0: bang-bang, refused)", required=True,
+             minimum=0.0, above=True),
+    "t0": Key("number", "start of the move (s); covers the pre-actuation", required=True, minimum=0.0),
+    "inverse_model": Key("string", "Modelica class of the inverse model",
+                         default="FlexArms.Examples.KwonBookArm2"),
+    "oversampling": Key("integer", "inversion samples per table sample", minimum=1),
+    "truncation": Key("number", "relative size at which the inverse's tails are cut", minimum=0.0, above=True,
+                      maximum=1.0, default=0.005),
+    "window": Key("numbers", "[pre, post] window of the inversion (s)", minimum=0.0),
+    "tails": Key("string", "the paper's cut at the window edges, or exact transfers to rest",
+                 choices=("truncate", "rest"), default="truncate"),
+    "tail_duration": Key("number", "duration of a rest tail (s; default one period of the slowest mode)",
+                         minimum=0.0, above=True),
+    "lq_q": Key("numbers", "diagonal of the LQ weight Q (documents the gain Kx)"),
+    "lq_r": Key("number", "LQ weight R (documents the gain Kx)", minimum=0.0, above=True),
+}

@@ -39,11 +39,10 @@ def _scenarios(args):
 
 
 def _plan(args):
-    from cosim.runner import RESULTS, plan_scenario
-    from cosim.scenario import load_scenario
+    from cosim.runner import RESULTS, load_checked, plan_scenario
     from cosim.traces.io import write_csv
 
-    scenario = load_scenario(args.scenario)
+    scenario = load_checked(args.scenario)
     table = plan_scenario(scenario)
     if table is None:
         print(f"{scenario.name}: no planner")
@@ -198,7 +197,10 @@ def _report(args):
     for target in REPORTS:
         module, _, func = target.partition(":")
         print()
-        result = getattr(importlib.import_module(module), func)()
+        try:
+            result = getattr(importlib.import_module(module), func)()
+        except FileNotFoundError as exc:
+            raise CosimError(f"{exc.filename} does not exist: run the scenarios first (cosim run --all)") from None
         status |= result if isinstance(result, int) else 0
     return status
 

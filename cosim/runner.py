@@ -19,7 +19,8 @@ from cosim.traces.io import atomic_path, read_csv, to_structured, write_csv, wri
 from cosim.traces.metrics import compute_metrics
 from cosim.traces.stream import ResultFiles
 
-__all__ = ["run_scenario", "plan_scenario", "compare_scenario", "bless_scenario", "RESULTS", "REFERENCES"]
+__all__ = ["load_checked", "run_scenario", "plan_scenario", "compare_scenario", "bless_scenario", "RESULTS",
+           "REFERENCES"]
 
 BUILTIN_PLANNERS = {"elastic_joint": "cosim.planner.elastic_joint_plans:tracking",
                     "elastic_joint_motor": "cosim.planner.elastic_joint_plans:motor_trajectory",
@@ -59,6 +60,14 @@ def check_planner_keys(scenario):
     if isinstance(options, dict):
         check_table(planner, options, "[planner]", origin)
         check_planner_times(planner, options, scenario.settings, origin)
+
+
+def load_checked(name):
+    """:func:`~cosim.scenario.load_scenario`, then every variant's planner keys and values checked."""
+    scenario = load_scenario(name)
+    for checked in [scenario] + [scenario.variant(v) for v in scenario.get("variants", {})]:
+        check_planner_keys(checked)
+    return scenario
 
 
 def plan_scenario(scenario, fmu_dir=FMUS):
@@ -165,12 +174,11 @@ def run_scenario(name, results=RESULTS, fmu_dir=FMUS, overrides=None, engine=Non
     dict
         The metrics (with ``variants`` holding each variant's metrics).
     """
-    scenario = load_scenario(name)
+    scenario = load_checked(name)
     if overrides or model_error:
         scenario = _with_overrides(scenario, overrides or {})
     folder = Path(results) / scenario.name.split(":")[0]
-    for checked in [scenario] + [scenario.variant(v) for v in scenario.get("variants", {})]:
-        check_planner_keys(checked)  # every variant's planner keys, before anything runs
+    check_planner_keys(scenario)
     table, run, metrics = _simulate(scenario, fmu_dir, folder, engine, model_error)
     variants = {}
     for vname in scenario.get("variants", {}):
@@ -213,7 +221,7 @@ def compare_scenario(name, results=RESULTS, references=REFERENCES):
     -------
     (bool, list of SignalReport)
     """
-    scenario = load_scenario(name)
+    scenario = load_checked(name)
     spec = scenario.get("compare")
     if not spec:
         raise ScenarioError(f"{scenario.path}: no [compare] section")
@@ -231,8 +239,13 @@ def compare_scenario(name, results=RESULTS, references=REFERENCES):
 
 def bless_scenario(name, results=RESULTS, references=REFERENCES):
     """Store the compared signals of the latest result as the reference (on purpose only)."""
-    scenario = load_scenario(name)
-    result = read_csv(Path(results) / scenario.name / "result.csv")
+    scenario = load_checked(name)
+    if not scenario.get("compare"):
+        raise ScenarioError(f"{scenario.path}: no [compare] section: nothing to bless")
+    result_file = Path(results) / scenario.name / "result.csv"
+    if not result_file.is_file():
+        raise ScenarioError(f"{result_file} does not exist (run it first: cosim run {scenario.name})")
+    result = read_csv(result_file)
     signals = ["time"] + list(scenario["compare"]["signals"])
     missing = [s for s in signals if s not in result.dtype.names]
     if missing:

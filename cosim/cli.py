@@ -39,15 +39,19 @@ def _scenarios(args):
 
 
 def _plan(args):
-    from cosim.runner import RESULTS, load_checked, plan_scenario
+    from cosim.compiler.library import added_roots
+    from cosim.project import project_of
+    from cosim.runner import load_checked, plan_scenario
     from cosim.traces.io import write_csv
 
     scenario = load_checked(args.scenario)
-    table = plan_scenario(scenario)
+    project = project_of(scenario.path)
+    with added_roots(project.library):
+        table = plan_scenario(scenario, project.fmus)
     if table is None:
         print(f"{scenario.name}: no planner")
         return 0
-    path = RESULTS / scenario.name / "feedforward.csv"
+    path = Path(args.out) if args.out else project.results / f"{scenario.name}.feedforward.csv"
     write_csv(path, table)
     print(f"wrote {path} ({len(table)} rows)")
     return 0
@@ -75,23 +79,48 @@ def _is_ssp(name):
     return bool(name) and (name.endswith((".ssp", ".ssd")) or (Path(name) / "SystemStructure.ssd").is_file())
 
 
+def _overrides(args, name):
+    from cosim.overrides import overrides_from
+    from cosim.scenario import load_scenario
+
+    if not any(getattr(args, k, None) for k in ("set", "stop", "step")):
+        return None
+    return overrides_from(args.set, load_scenario(name)["components"], args.stop, args.step)
+
+
+def _ssp_step(text):
+    """The --step of an SSP run as a number > 0 (None: from the SSD)."""
+    from cosim.overrides import parse_value
+
+    if text is None:
+        return None
+    step = parse_value(text)
+    if isinstance(step, bool) or not isinstance(step, (int, float)) or not step > 0:
+        raise CosimError(f"--step {text}: a step in s, > 0")
+    return float(step)
+
+
 def _run(args):
     """Exit status 1 when any run (or variant) did not complete; its rows are written all the same."""
-    from cosim.runner import RESULTS, run_scenario
+    from cosim.runner import run_scenario
 
     if _is_ssp(args.scenario):
         from cosim.exchange.ssp_run import run_ssp
 
-        metrics = run_ssp(args.scenario, results=getattr(args, "results", None), step=args.step)
+        metrics = run_ssp(args.scenario, results=getattr(args, "results", None), step=_ssp_step(args.step))
         _print_metrics(args.scenario, metrics)
         if not metrics["complete"]:
             print(f"cosim run: {args.scenario} did not complete: {metrics.get('error')}", file=sys.stderr)
             return 1
         return 0
     status = 0
-    for name in _scenarios(args):
-        metrics = run_scenario(name, results=getattr(args, "results", None) or RESULTS,
-                               engine=getattr(args, "engine", None))
+    names = _scenarios(args)
+    changes = [getattr(args, k, None) for k in ("set", "stop", "step", "out")]
+    if len(names) > 1 and any(changes):
+        raise CosimError("--set, --stop, --step and --out apply to one scenario, not --all")
+    for name in names:
+        metrics = run_scenario(name, results=getattr(args, "results", None), overrides=_overrides(args, name),
+                               out=getattr(args, "out", None), engine=getattr(args, "engine", None))
         _print_metrics(name, metrics)
         for run, error in _incomplete(name, metrics):
             print(f"cosim run: {run} did not complete: {error}", file=sys.stderr)
@@ -113,6 +142,16 @@ def _compare(args):
 
 
 def _regress(args):
+    """Run, then compare, every scenario shipped, or every scenario file of ``args.folder``."""
+    if args.folder:
+        names = sorted(str(p) for p in Path(args.folder).glob("*.toml"))
+        if not names:
+            raise CosimError(f"{args.folder}: no scenario files (*.toml)")
+        status = 0
+        for name in names:
+            args.scenario, args.all = name, False
+            status |= _run(args) | _compare(args)
+        return status
     args.all = True
     return _run(args) | _compare(args)
 
@@ -241,6 +280,14 @@ def _info(args):
     return 0
 
 
+def _init(args):
+    from cosim.init_project import init_project
+
+    for path in init_project(args.folder):
+        print(f"wrote {path}")
+    return 0
+
+
 def _scenario_doc(args):
     from cosim.scenario_doc import REFERENCE_DOC, write_scenario_reference
 
@@ -252,18 +299,21 @@ def _parser():
     debug = argparse.ArgumentParser(add_help=False)
     debug.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
                        help="show the traceback of an error")
+    debug.add_argument("--library", action="append", default=argparse.SUPPRESS, metavar="DIR",
+                       help="a Modelica library root (folder or .mo file), searched before MODELICAPATH "
+                            "and the shipped library (repeatable)")
     parser = argparse.ArgumentParser(prog="cosim", description="FlexArm CoSim", parents=[debug])
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser = functools.partial(sub.add_parser, parents=[debug])  # --debug after the command too
     build = sub.add_parser("build", help="compile Modelica classes to FMI 2.0 FMUs")
-    build.add_argument("models", nargs="*", help="full class names (default: every model of FlexArms)")
+    build.add_argument("models", nargs="*", help="full class names or .mo files (default: every model of FlexArms)")
     build.add_argument("--compiler", default="auto", choices=("auto", "casadi", "omc"),
                        help="auto = the embedded pymoca + CasADi compiler")
     build.add_argument("--out", default="fmus", help="output folder (default: fmus)")
     build.add_argument("--platform", action="append", default=[], choices=("linux64", "win64"),
                        help="add a binary for this platform besides linux64 (win64: mingw-w64 cross compiler)")
     build.set_defaults(func=_build)
-    for name, func, doc in (("plan", _plan, "write results/SCENARIO/feedforward.csv"),
+    for name, func, doc in (("plan", _plan, "write results/SCENARIO.feedforward.csv"),
                             ("run", _run, "plan, co-simulate, write results and metrics (or run an SSP file)"),
                             ("compare", _compare, "compare with tests/reference (exit 1 on a difference)"),
                             ("bless", _bless, "store the latest result as the reference, on purpose")):
@@ -272,12 +322,19 @@ def _parser():
         if name in ("run", "compare"):
             cmd.add_argument("--all", action="store_true", help="every scenario")
         if name == "run":
-            cmd.add_argument("--results", help="results folder (default: results/ of the repository)")
-            cmd.add_argument("--step", type=float, help="base step of an SSP run (default: from the SSD)")
+            cmd.add_argument("--results", help="results root (default: results/ beside the scenario file, "
+                                               "or of the repository for a shipped scenario)")
+            cmd.add_argument("--set", action="append", metavar="KEY=VALUE",
+                             help="COMPONENT.PARAMETER=VALUE or TABLE.KEY=VALUE (repeatable)")
+            cmd.add_argument("--stop", metavar="T", help="stop time (s)")
+            cmd.add_argument("--step", metavar="H", help="communication step (s); of an SSP run: its base step (default from the SSD)")
             cmd.add_argument("--engine", choices=("native", "python"),
                              help="stepping loop (default: [simulation] engine, else native where it applies)")
+        if name in ("run", "plan"):
+            cmd.add_argument("--out", help="write here instead of results/ (run: a folder; plan: a CSV)")
         cmd.set_defaults(func=func)
-    regress = sub.add_parser("regress", help="run and compare every scenario")
+    regress = sub.add_parser("regress", help="run and compare every scenario (shipped, or of FOLDER)")
+    regress.add_argument("folder", nargs="?", help="a project folder: its scenario files")
     regress.set_defaults(func=_regress, scenario=None)
     ssp = sub.add_parser("ssp", help="export a scenario as SSP 1.0 (table FMUs included), or list an .ssp")
     ssp.add_argument("action", choices=("export", "import"))
@@ -311,6 +368,9 @@ def _parser():
     info = sub.add_parser("info", help="an FMU's variables: causality, variability, type, unit, start")
     info.add_argument("target", help="a Modelica class (built when missing) or an .fmu file")
     info.set_defaults(func=_info)
+    init = sub.add_parser("init", help="write a small working project of your own (a model, a scenario, a README)")
+    init.add_argument("folder", help="the project folder (created when missing)")
+    init.set_defaults(func=_init)
     doc = sub.add_parser("scenario-doc", help="write the scenario reference (docs/scenarios.md) from the schema")
     doc.add_argument("file", nargs="?", help="where (default: docs/scenarios.md of the repository)")
     doc.set_defaults(func=_scenario_doc)
@@ -333,9 +393,12 @@ def main(argv=None):
     Every failure ends in one line on stderr and exit code 1 (130 on Ctrl-C); ``--debug`` adds
     the traceback.
     """
+    from cosim.compiler.library import added_roots
+
     args = _parser().parse_args(argv)
     try:
-        return args.func(args)
+        with added_roots(getattr(args, "library", [])):
+            return args.func(args)
     except KeyboardInterrupt:
         return _fail(args, "interrupted", 130)
     except BrokenPipeError:  # the reader went away (cosim list | head): stop quietly, as SIGPIPE would

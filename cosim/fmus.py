@@ -1,5 +1,6 @@
 """Where a component's FMU lives: a path given by the scenario, or the Modelica class built into
-``fmus/``, and rebuilt whenever it no longer matches its source. Sits below the master's users
+``fmus/`` (a project's own, or the repository's for a FlexArms class it already holds up to date),
+and rebuilt whenever it no longer matches its source. Sits below the master's users
 (runner, planners, exchange), so none of them has to import another for it."""
 
 import sys
@@ -27,7 +28,7 @@ def fmu_path(settings, fmu_dir=FMUS, roots=None):
     fmu_dir : path-like
         Folder of the built FMUs (default ``fmus/`` of the repository).
     roots : sequence of path-like, optional
-        The Modelica library roots (default: the FlexArms library).
+        The Modelica library roots (default: :func:`cosim.compiler.library.library_roots`).
 
     Returns
     -------
@@ -44,11 +45,14 @@ def fmu_path(settings, fmu_dir=FMUS, roots=None):
 def model_fmu(class_name, fmu_dir=FMUS, roots=None):
     """``fmu_dir/<modelIdentifier>.fmu`` of ``class_name``, built or rebuilt as it needs to be."""
     from cosim.compiler import build
-    from cosim.compiler.library import DEFAULT_LIBRARY
+    from cosim.compiler.library import library_roots
     from cosim.compiler.provenance import read_record, staleness
 
-    roots = tuple(roots or (DEFAULT_LIBRARY,))
+    roots = tuple(roots or library_roots())
     path = Path(fmu_dir) / (class_name.replace(".", "_") + ".fmu")
+    shipped = _shipped(class_name, path)
+    if shipped is not None:
+        return shipped
     if path.is_file():
         reason = staleness(path, class_name, roots, _flatten)
         if reason is None:
@@ -57,6 +61,20 @@ def model_fmu(class_name, fmu_dir=FMUS, roots=None):
     backend = (read_record(path) or {}).get("backend", "auto") if path.is_file() else "auto"
     build([class_name], out_dir=fmu_dir, roots=roots, compiler="omc" if backend == "omc" else "auto")
     return path
+
+
+def _shipped(class_name, path):
+    """The repository's FMU of a FlexArms class for a project without one (None unless up to date
+    with the shipped library; checked against it alone, so its build record is never rewritten)."""
+    from cosim.compiler.library import DEFAULT_LIBRARY
+    from cosim.compiler.provenance import staleness
+
+    shipped = FMUS / path.name
+    if path.is_file() or not class_name.startswith("FlexArms.") or not shipped.is_file():
+        return None
+    if shipped.resolve() == path.resolve():
+        return None
+    return shipped if staleness(shipped, class_name, (DEFAULT_LIBRARY,), _flatten) is None else None
 
 
 def _flatten(class_name, roots):

@@ -7,20 +7,22 @@ and ``tests/reference/<name>.csv`` (compared signals only, written by :func:`ble
 import json
 from pathlib import Path
 
+from cosim.compiler.library import added_roots
 from cosim.errors import PlannerError, ScenarioError, WiringError
 from cosim.fmus import FMUS, fmu_path
 from cosim.master import System, simulate
 from cosim.master.system import Component
 from cosim.master.table import TableSource
+from cosim.project import REPOSITORY, project_of
 from cosim.scenario import REPO, Scenario, check_keys, load_scenario
 from cosim.scenario_schema import Key, check_planner_times, check_table
 from cosim.traces.compare import compare_traces, plot_comparison
-from cosim.traces.io import atomic_path, read_csv, to_structured, write_csv, write_strings
+from cosim.traces.io import atomic_folder, atomic_path, read_csv, to_structured, write_csv, write_strings
 from cosim.traces.metrics import compute_metrics
 from cosim.traces.stream import ResultFiles
 
-__all__ = ["load_checked", "run_scenario", "plan_scenario", "compare_scenario", "bless_scenario", "RESULTS",
-           "REFERENCES"]
+__all__ = ["load_checked", "load_checked_variants", "run_scenario", "plan_scenario", "compare_scenario",
+           "bless_scenario", "RESULTS", "REFERENCES"]
 
 BUILTIN_PLANNERS = {"elastic_joint": "cosim.planner.elastic_joint_plans:tracking",
                     "elastic_joint_motor": "cosim.planner.elastic_joint_plans:motor_trajectory",
@@ -28,8 +30,8 @@ BUILTIN_PLANNERS = {"elastic_joint": "cosim.planner.elastic_joint_plans:tracking
                     "kwon_book": "cosim.planner.kwon_book:plan",
                     "hybrid_planar": "cosim.analysis.hybrid_planner:plan"}
 PLANNER_KIND = Key("string", "a built-in planner or 'package.module:function'", required=True)
-RESULTS = REPO / "results"
-REFERENCES = REPO / "tests" / "reference"
+RESULTS = REPOSITORY.results
+REFERENCES = REPOSITORY.references
 
 
 def _planner_function(kind, scenario):
@@ -64,7 +66,11 @@ def check_planner_keys(scenario):
 
 def load_checked(name):
     """:func:`~cosim.scenario.load_scenario`, then every variant's planner keys and values checked."""
-    scenario = load_scenario(name)
+    return load_checked_variants(load_scenario(name))
+
+
+def load_checked_variants(scenario):
+    """Check the planner keys and values of ``scenario`` and of each of its variants; return it."""
     for checked in [scenario] + [scenario.variant(v) for v in scenario.get("variants", {})]:
         check_planner_keys(checked)
     return scenario
@@ -99,17 +105,18 @@ def _system(scenario, table, fmu_dir):
     return System(components, tables, scenario["connections"], scenario["simulation"].get("order"))
 
 
-def _with_overrides(scenario, overrides):
-    """The scenario with dotted-key ``overrides`` applied (as a variant), without its variants."""
-    settings = {**scenario.settings, "variants": {"_override": overrides}}
-    return Scenario(scenario.name, scenario.path, settings).variant("_override")
+def _with_overrides(scenario, overrides, what="command line"):
+    """The scenario with dotted-key ``overrides`` applied and checked by the schema, without its
+    variants (an overridden run is a single one)."""
+    settings = {k: v for k, v in scenario.settings.items() if k != "variants"}
+    return Scenario(scenario.name, scenario.path, settings).with_overrides(overrides, what)
 
 
 def _simulate(scenario, fmu_dir, folder, engine=None, model_error=None):
     """Plan and co-simulate; result.csv and result.mat are written into ``folder`` as the run goes.
     ``model_error`` (dotted keys) applies to the co-simulated system only, after planning."""
     table = plan_scenario(scenario, fmu_dir)
-    plant = _with_overrides(scenario, model_error) if model_error else scenario
+    plant = _with_overrides(scenario, model_error, "model error") if model_error else scenario
     sim = scenario["simulation"]
     files = ResultFiles(folder, keep="metrics" in scenario.settings)
     try:
@@ -142,7 +149,8 @@ def _simulate(scenario, fmu_dir, folder, engine=None, model_error=None):
 
 
 def _write(folder, table, run, metrics):
-    """The files besides result.csv / result.mat (written by the run itself)."""
+    """The files besides result.csv / result.mat (written by the run itself), inside the fresh folder
+    of :func:`~cosim.traces.io.atomic_folder`."""
     folder.mkdir(parents=True, exist_ok=True)
     if table is not None:
         write_csv(folder / "feedforward.csv", table)
@@ -152,15 +160,22 @@ def _write(folder, table, run, metrics):
         tmp.write_text(json.dumps(metrics, indent=2) + "\n")
 
 
-def run_scenario(name, results=RESULTS, fmu_dir=FMUS, overrides=None, engine=None, model_error=None):
+def run_scenario(name, results=None, fmu_dir=None, overrides=None, engine=None, model_error=None, out=None):
     """Plan, co-simulate and write ``results/<name>/``; variants go to ``results/<name>/<variant>/``.
+
+    Everything is written into a fresh folder that replaces ``results/<name>/`` at the end
+    (:func:`~cosim.traces.io.atomic_folder`): the folder always holds one run, an interrupted
+    run leaves the old one whole.
 
     Parameters
     ----------
     name : str
         Scenario name or path.
+    results, fmu_dir : path-like, optional
+        Default: the scenario's project (:func:`cosim.project.project_of`).
     overrides : dict, optional
-        Dotted keys applied on top of the scenario (as a variant would), e.g.
+        Dotted keys applied on top of the scenario (checked by the schema; its variants are not
+        run then), e.g.
         ``{"components.controller.parameters.Kp": 420.0}``.
     engine : {'native', 'python'}, optional
         Overrides ``[simulation] engine`` for the scenario and its variants.
@@ -168,6 +183,8 @@ def run_scenario(name, results=RESULTS, fmu_dir=FMUS, overrides=None, engine=Non
         Dotted keys applied after planning, to the co-simulated system only: the planner plans
         with the nominal model while the plant runs with these values (``cosim sweep``). Like
         ``overrides``, they make the run a single one (the scenario's variants are not run).
+    out : path-like, optional
+        The folder to write instead of ``results/<name>/``.
 
     Returns
     -------
@@ -176,18 +193,20 @@ def run_scenario(name, results=RESULTS, fmu_dir=FMUS, overrides=None, engine=Non
     """
     scenario = load_checked(name)
     if overrides or model_error:
-        scenario = _with_overrides(scenario, overrides or {})
-    folder = Path(results) / scenario.name.split(":")[0]
-    check_planner_keys(scenario)
-    table, run, metrics = _simulate(scenario, fmu_dir, folder, engine, model_error)
-    variants = {}
-    for vname in scenario.get("variants", {}):
-        v_table, v_run, v_metrics = _simulate(scenario.variant(vname), fmu_dir, folder / vname, engine)
-        _write(folder / vname, v_table, v_run, v_metrics)
-        variants[vname] = v_metrics
-    if variants:
-        metrics["variants"] = variants
-    _write(folder, table, run, metrics)
+        scenario = load_checked_variants(_with_overrides(scenario, overrides or {}))
+    project = project_of(scenario.path)
+    folder = Path(out) if out else Path(results or project.results) / scenario.name.split(":")[0]
+    fmu_dir = fmu_dir or project.fmus
+    with added_roots(project.library), atomic_folder(folder) as tmp:
+        table, run, metrics = _simulate(scenario, fmu_dir, tmp, engine, model_error)
+        variants = {}
+        for vname in scenario.get("variants", {}):
+            v_table, v_run, v_metrics = _simulate(scenario.variant(vname), fmu_dir, tmp / vname, engine)
+            _write(tmp / vname, v_table, v_run, v_metrics)
+            variants[vname] = v_metrics
+        if variants:
+            metrics["variants"] = variants
+        _write(tmp, table, run, metrics)
     return metrics
 
 
@@ -214,7 +233,7 @@ def _signal_units(scenario, fmu_dir=FMUS):
     return {name: units[name] for name in scenario["compare"]["signals"] if name in units}
 
 
-def compare_scenario(name, results=RESULTS, references=REFERENCES):
+def compare_scenario(name, results=None, references=None):
     """Compare ``results/<name>/result.csv`` with the stored reference; write ``compare.png``.
 
     Returns
@@ -222,6 +241,8 @@ def compare_scenario(name, results=RESULTS, references=REFERENCES):
     (bool, list of SignalReport)
     """
     scenario = load_checked(name)
+    project = project_of(scenario.path)
+    results, references = results or project.results, references or project.references
     spec = scenario.get("compare")
     if not spec:
         raise ScenarioError(f"{scenario.path}: no [compare] section")
@@ -233,13 +254,15 @@ def compare_scenario(name, results=RESULTS, references=REFERENCES):
     tolerances = {k: v for k, v in spec.items() if k != "signals"}
     reports = compare_traces(read_csv(result_file), read_csv(ref_file), spec["signals"], tolerances)
     plot_comparison(reports, Path(results) / scenario.name / "compare.png", f"{scenario.name} vs reference",
-                    units=_signal_units(scenario))
+                    units=_signal_units(scenario, project.fmus))
     return all(r.passed for r in reports), reports
 
 
-def bless_scenario(name, results=RESULTS, references=REFERENCES):
+def bless_scenario(name, results=None, references=None):
     """Store the compared signals of the latest result as the reference (on purpose only)."""
     scenario = load_checked(name)
+    project = project_of(scenario.path)
+    results, references = results or project.results, references or project.references
     if not scenario.get("compare"):
         raise ScenarioError(f"{scenario.path}: no [compare] section: nothing to bless")
     result_file = Path(results) / scenario.name / "result.csv"

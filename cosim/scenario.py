@@ -135,16 +135,31 @@ class Scenario:
             raise ScenarioError(f"{self.path}: no variant '{name}'")
         settings = copy.deepcopy(self.settings)
         settings.pop("variants", None)
-        for dotted, value in overrides.items():
-            node = settings
-            *parents, leaf = dotted.split(".")
-            for key in parents:
-                node = node.setdefault(key, {})
-            node[leaf] = value
-        origin = f"{self.path} (variant '{name}')"
-        validate(settings, origin)
-        _resolve_paths(settings, self.path.parent, origin)
-        return Scenario(f"{self.name}:{name}", self.path, settings)
+        return Scenario(f"{self.name}:{name}", self.path,
+                        _overridden(settings, overrides, self.path, f"{self.path} (variant '{name}')"))
+
+    def with_overrides(self, overrides, what="--set"):
+        """A copy with dotted keys (``{"simulation.stop": 3.0}``) set, checked like the file."""
+        settings = _overridden(copy.deepcopy(self.settings), overrides, self.path, f"{self.path} ({what})")
+        scenario = Scenario(self.name, self.path, settings)
+        for name in settings.get("variants", {}):
+            scenario.variant(name)
+        return scenario
+
+
+def _overridden(settings, overrides, path, origin):
+    """``settings`` with the dotted keys of ``overrides`` set, validated, paths resolved."""
+    for dotted, value in overrides.items():
+        node = settings
+        *parents, leaf = dotted.split(".")
+        for key in parents:
+            node = node.setdefault(key, {})
+            if not isinstance(node, dict):
+                raise ScenarioError(f"{origin}: '{dotted}': {key} is not a table")
+        node[leaf] = value
+    validate(settings, origin)
+    _resolve_paths(settings, path.parent, origin)
+    return settings
 
 
 def scenario_names(directory=SCENARIO_DIR):

@@ -37,10 +37,14 @@ class Slave:
         self.md = read_model_description(str(path))
         self.variables = {v.name: v for v in self.md.modelVariables}
         self._dir = tempfile.mkdtemp(prefix=f"cosim_{name}_")
-        with zipfile.ZipFile(path) as zf:
-            zf.extractall(self._dir)
-        self.fmu = fmu_class(guid=self.md.guid, unzipDirectory=self._dir, modelIdentifier=mid,
-                             instanceName=name)
+        try:
+            with zipfile.ZipFile(path) as zf:
+                zf.extractall(self._dir)
+            self.fmu = fmu_class(guid=self.md.guid, unzipDirectory=self._dir, modelIdentifier=mid,
+                                 instanceName=name)
+        except BaseException:  # not opened: nothing will close it, so its folder goes now
+            shutil.rmtree(self._dir, ignore_errors=True)
+            raise
         self.tolerance = tolerance
         self.time = 0.0
         self._instantiated = False

@@ -79,7 +79,7 @@ class System:
         FMU opened so far is closed again."""
         try:
             return self._open()
-        except Exception:
+        except BaseException:  # Ctrl-C included: no extracted FMU folder is left behind
             self.close()
             raise
 

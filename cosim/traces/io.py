@@ -4,12 +4,13 @@ the same folder and renamed, so an interrupted write never leaves a half file. (
 
 import contextlib
 import os
+import shutil
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["atomic_path", "write_csv", "read_csv", "to_structured", "write_strings", "read_strings"]
+__all__ = ["atomic_path", "atomic_folder", "write_csv", "read_csv", "to_structured", "write_strings", "read_strings"]
 
 
 @contextlib.contextmanager
@@ -29,6 +30,33 @@ def atomic_path(target):
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)
+
+
+@contextlib.contextmanager
+def atomic_folder(target):
+    """Yield a fresh temporary folder beside ``target``; on success it takes ``target``'s place.
+
+    The old ``target`` (if any) stays whole until the new one is complete: it is renamed aside,
+    the new folder renamed onto ``target``, then the old one removed (two renames in the same
+    folder, microseconds apart). On any failure, Ctrl-C included, the temporary folder is removed
+    and ``target`` is left as it was. The folder gets the user's umask (mkdtemp makes it 0700).
+    """
+    target = Path(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.new.", dir=target.parent))
+    try:
+        yield tmp
+        os.chmod(tmp, 0o777 & ~_umask())
+        old = None
+        if target.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old.", dir=target.parent))
+            os.replace(target, old / target.name)
+        os.replace(tmp, target)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
 
 
 def _umask():

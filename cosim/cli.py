@@ -20,14 +20,18 @@ __all__ = ["main"]
 
 
 def _build(args):
+    """Build classes of the library, of --library roots, or of the current folder (a project)."""
     from cosim.compiler import build, default_models
+    from cosim.compiler.library import added_roots
+    from cosim.project import project_roots
 
-    models = args.models or default_models()
-    for name in models:
-        start = time.perf_counter()
+    with added_roots(project_roots(Path.cwd())):
+        models = args.models or default_models()
         platforms = ("linux64", *(p for p in args.platform if p != "linux64"))
-        (path,) = build([name], out_dir=args.out, compiler=args.compiler, platforms=platforms)
-        print(f"built {path} in {time.perf_counter() - start:.2f} s")
+        for name in models:
+            start = time.perf_counter()
+            (path,) = build([name], out_dir=args.out, compiler=args.compiler, platforms=platforms)
+            print(f"built {path} in {time.perf_counter() - start:.2f} s")
     return 0
 
 

@@ -12,12 +12,26 @@ from cosim.errors import CosimError
 __all__ = ["catalog", "describe_fmu", "format_description", "variable_unit"]
 
 
-def catalog():
-    """``{"models": [...], "scenarios": [...]}``: every buildable class and every shipped scenario."""
+def catalog(folder=None):
+    """``{"models": [...], "scenarios": [...]}``: every buildable class (the shipped library's, then
+    those of the added roots, MODELICAPATH and ``folder``'s own files) and every scenario (shipped,
+    then the ``*.toml`` files of ``folder``)."""
     from cosim.compiler import default_models
+    from cosim.compiler.library import DEFAULT_LIBRARY, added_roots, library_roots, parse_library, walk_classes
+    from cosim.project import project_roots
     from cosim.scenario import scenario_names
 
-    return {"models": default_models(), "scenarios": scenario_names()}
+    models = default_models()
+    with added_roots(project_roots(folder) if folder else ()):
+        own = [r for r in library_roots() if Path(r).resolve() != DEFAULT_LIBRARY.resolve()]
+        if own:
+            models += [name for name, cls in walk_classes(parse_library(own))
+                       if cls.type in ("model", "block") and not cls.partial and name not in models]
+    scenarios = scenario_names()
+    if folder and Path(folder).resolve() != Path(scenario_names.__defaults__[0]).resolve():
+        scenarios += sorted(p.name for p in Path(folder).glob("*.toml")
+                            if "[simulation]" in p.read_text(errors="replace"))
+    return {"models": models, "scenarios": scenarios}
 
 
 def _start(var):

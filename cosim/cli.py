@@ -265,7 +265,7 @@ def _beam_data(args):
 def _list(args):
     from cosim.catalog import catalog
 
-    for kind, names in catalog().items():
+    for kind, names in catalog(Path.cwd()).items():
         print(f"{kind}:")
         for name in names:
             print(f"  {name}")
@@ -276,8 +276,16 @@ def _info(args):
     from cosim.catalog import describe_fmu, format_description
     from cosim.fmus import fmu_path
 
+    from cosim.compiler.library import added_roots
+    from cosim.project import project_roots
+
     target = args.target
-    path = Path(target) if target.endswith(".fmu") else fmu_path({"model": target})
+    if target.endswith(".mo"):
+        from cosim.compiler.library import file_class
+
+        target = file_class(target)
+    with added_roots(project_roots(Path.cwd())):  # a class of the current folder's own files
+        path = Path(target) if target.endswith(".fmu") else fmu_path({"model": target}, Path.cwd() / "fmus")
     if not path.is_file():
         raise CosimError(f"{path}: no such FMU")
     print(format_description(path, *describe_fmu(path)))

@@ -63,6 +63,11 @@ def test_a_project_outside_the_repository(project, capsys):
     stiffer = json.loads((project / "stiffer" / "metrics.json").read_text())
     assert stiffer["steps"] == 1200
     capsys.readouterr()
+    assert main(["list"]) == 0
+    listing = capsys.readouterr().out.splitlines()
+    assert {"  MyArm", "  StiffArm", "  my_tracking.toml", "  ej1_tracking.toml", "  ej1_tracking"} <= set(listing)
+    assert main(["info", "StiffArm.mo"]) == 0
+    assert "K            parameter" in capsys.readouterr().out
     assert main(["regress", "."]) == 0
     assert "ej1_tracking.toml: plant.q: pass" in capsys.readouterr().out
     assert _repository_state() == before

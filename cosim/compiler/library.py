@@ -18,7 +18,7 @@ from pymoca import parser as pm_parser
 from cosim.compiler.diagnostics import class_spans
 from cosim.errors import ModelicaSyntaxError, UnknownClassError
 
-__all__ = ["DEFAULT_LIBRARY", "library_roots", "added_roots", "parse_library", "broken_note", "file_class", "source_places", "function_names", "find_class", "list_models"]
+__all__ = ["DEFAULT_LIBRARY", "library_roots", "added_roots", "parse_library", "broken_note", "file_class", "walk_classes", "source_places", "function_names", "find_class", "list_models"]
 
 DEFAULT_LIBRARY = Path(__file__).resolve().parents[2] / "modelica"
 _ADDED = []  # roots added for this process (--library) or for a project's run (added_roots)
@@ -148,6 +148,11 @@ def _walk(cls, prefix=""):
         full = f"{prefix}{name}"
         yield full, child
         yield from _walk(child, full + ".")
+
+
+def walk_classes(tree):
+    """``(full name, class)`` of every class of ``tree``, depth first."""
+    return list(_walk(tree))
 
 
 def find_class(tree, class_name):

@@ -28,7 +28,8 @@ BUILTIN_PLANNERS = {"elastic_joint": "cosim.planner.elastic_joint_plans:tracking
                     "elastic_joint_motor": "cosim.planner.elastic_joint_plans:motor_trajectory",
                     "flexible_link": "cosim.planner.flexible_link:plan",
                     "kwon_book": "cosim.planner.kwon_book:plan",
-                    "hybrid_planar": "cosim.analysis.hybrid_planner:plan"}
+                    "hybrid_planar": "cosim.analysis.hybrid_planner:plan",
+                    "end_effector": "cosim.planner.end_effector_plans:plan"}
 PLANNER_KIND = Key("string", "a built-in planner or 'package.module:function'", required=True)
 RESULTS = REPOSITORY.results
 REFERENCES = REPOSITORY.references

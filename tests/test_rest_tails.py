@@ -7,7 +7,7 @@ from scipy.integrate import solve_ivp
 from scipy.linalg import eigh
 from scipy.signal import lsim
 
-from cosim.errors import PlannerError
+from cosim.errors import PlannerError, ScenarioError
 from cosim.fmus import fmu_path
 from cosim.planner.kwon_book import AccelerationProfile, arm_matrices, inverse_trajectories
 from cosim.planner.rest_tails import (_least_squares_with_constraints, _second_differences, default_duration,
@@ -141,16 +141,16 @@ def test_bad_inputs_of_the_rest_tails(kb2, tails, tmp_path):
     K = kb2["K"] + np.diag([1.0, 0, 0])
     with pytest.raises(PlannerError, match="no rigid-body mode"):
         with_rest_tails(res, span, kb2["M"], kb2["D"], K, kb2["B"], duration)
-    with pytest.raises(PlannerError, match="tails = 'smooth'"):
+    with pytest.raises(ScenarioError, match=r"\[planner\] tails = 'smooth': must be one of truncate, rest"):
         run_scenario("kb_inverse_open_loop", results=tmp_path, overrides={"planner.tails": "smooth"})
     with pytest.raises(PlannerError, match="and the rest tail"):
         run_scenario("kb_inverse_open_loop", results=tmp_path, overrides={"planner.tails": "rest"})
     rest = {"planner.tails": "rest", "planner.t0": 0.3}
-    for value, message in ((-0.1, "tail_duration = -0.1: must be a finite time > 0"),
-                           (float("inf"), "tail_duration = inf: must be a finite"),
-                           ("0.1s", "tail_duration = '0.1s': a time in s"),
+    for value, message in ((-0.1, "tail_duration = -0.1: must be > 0"),  # the scenario schema's checks
+                           (float("inf"), "tail_duration = inf: must be a finite number"),
+                           ("0.1s", "tail_duration = '0.1s': must be a finite number, not a string"),
                            (1e-4, "1.5 inversion steps .* lengthen it or raise \\[planner\\] oversampling")):
-        with pytest.raises(PlannerError, match=message):
+        with pytest.raises(PlannerError if value == 1e-4 else ScenarioError, match=message):
             run_scenario("kb_inverse_open_loop", results=tmp_path, overrides=rest | {"planner.tail_duration": value})
     with pytest.raises(PlannerError, match="window too short"):
         run_scenario("kb_inverse_open_loop", results=tmp_path, overrides=rest | {"planner.window": [0.02, 0.02]})

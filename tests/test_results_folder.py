@@ -78,7 +78,7 @@ def test_a_failed_wiring_check_leaves_no_fmu_folder(ej1, private_tmp):
     assert _cosim_dirs(private_tmp) == []
 
 
-def test_an_fmu_that_fails_to_load_leaves_no_folder(ej1, tmp_path, private_tmp):
+def test_an_fmu_that_fails_to_load_leaves_no_folder(ej1, tmp_path, private_tmp, capsys):
     if not (FMUS / "FlexArms_Control_MotorPD.fmu").is_file():
         pytest.skip("needs fmus/ of make install")
     broken = tmp_path / "broken.fmu"
@@ -87,5 +87,8 @@ def test_an_fmu_that_fails_to_load_leaves_no_folder(ej1, tmp_path, private_tmp):
             data = b"not a shared library" if item.filename.endswith(".so") else src.read(item)
             dst.writestr(item, data)
     ej1.write_text(EJ1.replace('model = "FlexArms.Control.MotorPD"', f'fmu = "{broken}"'))
+    cwd = os.getcwd()
     assert cli.main(["run", str(ej1)]) == 1
+    assert "controller' (broken.fmu): its binary does not load" in capsys.readouterr().err
     assert _cosim_dirs(private_tmp) == []
+    assert os.getcwd() == cwd  # fmpy changes into the binaries folder: it is restored before removal

@@ -8,6 +8,7 @@ accessed with its own call: Real, Integer and Enumeration (fmi2GetInteger), Bool
 
 import ctypes
 import difflib
+import os
 import shutil
 import tempfile
 import zipfile
@@ -37,13 +38,18 @@ class Slave:
         self.md = read_model_description(str(path))
         self.variables = {v.name: v for v in self.md.modelVariables}
         self._dir = tempfile.mkdtemp(prefix=f"cosim_{name}_")
+        cwd = os.getcwd()
         try:
             with zipfile.ZipFile(path) as zf:
                 zf.extractall(self._dir)
             self.fmu = fmu_class(guid=self.md.guid, unzipDirectory=self._dir, modelIdentifier=mid,
                                  instanceName=name)
-        except BaseException:  # not opened: nothing will close it, so its folder goes now
+        except BaseException as exc:  # not opened: nothing will close it, so its folder goes now
+            os.chdir(cwd)  # fmpy leaves the binaries folder as the working directory when loading fails
             shutil.rmtree(self._dir, ignore_errors=True)
+            if isinstance(exc, Exception) and str(exc).startswith("Failed to load shared library"):
+                raise UnsupportedFmuError(f"component '{name}' ({Path(path).name}): its binary does not "
+                                          f"load: {exc}") from None
             raise
         self.tolerance = tolerance
         self.time = 0.0

@@ -22,6 +22,7 @@ from cosim.fmus import fmu_path
 from cosim.planner import end_effector as ee
 from cosim.planner.flexible_arm import load_flexible_arm
 from cosim.planner.flexible_link import sample_mean, structured
+from cosim.scenario_schema import Key
 
 __all__ = ["plan", "inversion", "table_step"]
 
@@ -91,5 +92,25 @@ def plan(scenario, fmu_dir):
     return structured(cols)
 
 
-plan.options = ("plant", "controller", "outputs", "motors", "motor_velocities", "joints", "y0", "y1", "T", "t0", "P",
-                "window", "oversampling", "tolerance", "max_iterations", "cut", "path")  # the [planner] keys it reads
+plan.options = {  # the [planner] keys it reads
+    "plant": Key("string", "the arm's component", required=True),
+    "controller": Key("string", "the controller's component (its `every` sets the table step)"),
+    "outputs": Key("strings", "model variables y, one per joint", required=True),
+    "motors": Key("strings", "motor angle variables the motor PD measures (theta_d)", required=True),
+    "motor_velocities": Key("strings", "motor velocity variables (dtheta_d)", required=True),
+    "joints": Key("strings", "joint angles a joint-space plan assigns y_d to (path = joint)"),
+    "y0": Key("numbers", "outputs at the start", required=True),
+    "y1": Key("numbers", "outputs at the end", required=True),
+    "T": Key("number", "duration of the move (s); t0 + T <= stop", required=True, minimum=0.0, above=True),
+    "t0": Key("number", "start of the move (s)", required=True, minimum=0.0),
+    "P": Key("number", "cubic fraction of the acceleration profile (Kwon-Book Fig. 6; 0: bang-bang)",
+             minimum=0.0, maximum=0.25, default=0.0),
+    "window": Key("numbers", "[w0, w1] of the inversion (s; default the run)", minimum=0.0),
+    "oversampling": Key("integer", "inversion samples per table step", minimum=1, default=OVERSAMPLING),
+    "tolerance": Key("number", "max change of the deformation between iterations", minimum=0.0, above=True,
+                     default=ee.TOLERANCE),
+    "max_iterations": Key("integer", "iterations of the periodic inversion", minimum=1, default=ee.MAX_ITERATIONS),
+    "cut": Key("number", "|tau| at the window edges relative to its peak", minimum=0.0, above=True, default=ee.CUT),
+    "path": Key("string", "periodic end-effector inversion, or y_d assigned to the joints", choices=PATHS,
+                default="end_effector"),
+}

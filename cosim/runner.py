@@ -211,6 +211,11 @@ def run_scenario(name, results=None, fmu_dir=None, overrides=None, engine=None, 
     return metrics
 
 
+def _argument(scenario):
+    """How the command line names ``scenario``: its name when shipped, else its file."""
+    return scenario.name if project_of(scenario.path) is REPOSITORY else str(scenario.path)
+
+
 def _reference_path(name, references):
     return Path(references) / f"{name}.csv"
 
@@ -251,7 +256,7 @@ def compare_scenario(name, results=None, references=None):
     ref_file = _reference_path(scenario.name, references)
     for path, what in ((result_file, "run it first: cosim run"), (ref_file, "bless it: cosim bless")):
         if not path.is_file():
-            raise ScenarioError(f"{path} does not exist ({what} {scenario.name})")
+            raise ScenarioError(f"{path} does not exist ({what} {_argument(scenario)})")
     tolerances = {k: v for k, v in spec.items() if k != "signals"}
     reports = compare_traces(read_csv(result_file), read_csv(ref_file), spec["signals"], tolerances)
     plot_comparison(reports, Path(results) / scenario.name / "compare.png", f"{scenario.name} vs reference",
@@ -268,7 +273,7 @@ def bless_scenario(name, results=None, references=None):
         raise ScenarioError(f"{scenario.path}: no [compare] section: nothing to bless")
     result_file = Path(results) / scenario.name / "result.csv"
     if not result_file.is_file():
-        raise ScenarioError(f"{result_file} does not exist (run it first: cosim run {scenario.name})")
+        raise ScenarioError(f"{result_file} does not exist (run it first: cosim run {_argument(scenario)})")
     result = read_csv(result_file)
     signals = ["time"] + list(scenario["compare"]["signals"])
     missing = [s for s in signals if s not in result.dtype.names]

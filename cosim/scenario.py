@@ -138,7 +138,7 @@ class Scenario:
         return Scenario(f"{self.name}:{name}", self.path,
                         _overridden(settings, overrides, self.path, f"{self.path} (variant '{name}')"))
 
-    def with_overrides(self, overrides, what="--set"):
+    def with_overrides(self, overrides, what="command line"):
         """A copy with dotted keys (``{"simulation.stop": 3.0}``) set, checked like the file."""
         settings = _overridden(copy.deepcopy(self.settings), overrides, self.path, f"{self.path} ({what})")
         scenario = Scenario(self.name, self.path, settings)

@@ -58,14 +58,14 @@ def test_every_command_names_a_bad_scenario_value(tmp_path, capsys, command, lab
 OTHER_INPUTS = [  # (argv, what stderr says)
     (["run", "{ej1}", "--set", "controller.Kp=high"],
      "ej1_tracking.toml: component 'controller' (FlexArms_Control_MotorPD.fmu): Kp is Real; the value 'high'"),
-    (["run", "{ej1}", "--step", "1ms"], "(--set): [simulation] step = '1ms': must be a finite number"),
+    (["run", "{ej1}", "--step", "1ms"], "ej1_tracking.toml (command line): [simulation] step = '1ms': must be a finite number"),
     (["run", "{ej1}", "--set", "simulation.stpo=3"], "unknown key 'stpo' in [simulation]"),
     (["run", "{ej1}", "--set", "Kp"], "--set 'Kp': write KEY=VALUE"),
     (["run", "--all", "--stop", "3"], "apply to one scenario, not --all"),
     (["bless", "{nocompare}"], "no [compare] section: nothing to bless"),
     (["compare", "{nocompare}"], "no [compare] section"),
-    (["bless", "{ej1}"], "result.csv does not exist (run it first: cosim run ej1_tracking)"),
-    (["compare", "{ej1}"], "result.csv does not exist (run it first: cosim run ej1_tracking)"),
+    (["bless", "{ej1}"], "ej1_tracking/result.csv does not exist (run it first: cosim run {ej1})"),
+    (["compare", "{ej1}"], "ej1_tracking/result.csv does not exist (run it first: cosim run {ej1})"),
     (["ssp", "export", "{tmp}/x.ssp"], "which scenario?"),
     (["report"], "metrics.json does not exist: run the scenarios first (cosim run --all)"),
     (["run", "nonexistent"], "unknown scenario 'nonexistent'; scenarios: ej1_motor_trajectory"),
@@ -103,7 +103,7 @@ def inputs(tmp_path, monkeypatch):
 def test_other_bad_inputs_are_one_line(inputs, capsys, argv, message):
     capsys.readouterr()
     code, err = _cli([a.format(**inputs) for a in argv], capsys)
-    assert code == 1 and message in err, err
+    assert code == 1 and message.format(**inputs) in err, err
 
 
 def test_ctrl_c_is_exit_130_and_one_line(inputs, capsys, monkeypatch):

@@ -83,3 +83,20 @@ def test_a_changed_own_model_fails_its_own_comparison(project, capsys):
 def test_init_refuses_to_overwrite(project, capsys):
     assert main(["init", str(project)]) == 1
     assert "already exist" in capsys.readouterr().err
+
+
+def test_library_roots_from_the_option_and_modelicapath(tmp_path, monkeypatch, capsys):
+    lib = tmp_path / "lib" / "MyLib"
+    lib.mkdir(parents=True)
+    (lib / "package.mo").write_text("package MyLib\nend MyLib;\n")
+    (lib / "Decay.mo").write_text("within MyLib;\nmodel Decay\n  Real x(start = 1);\nequation\n"
+                                  "  der(x) = -x;\nend Decay;\n")
+    (lib / "Broken.mo").write_text("within MyLib;\nmodel Broken\n  Real x\nend Broken;\n")
+    out = tmp_path / "out"
+    assert main(["--library", str(tmp_path / "lib"), "build", "MyLib.Decay", "--out", str(out)]) == 0
+    assert main(["build", "MyLib.Decay", "--out", str(out)]) == 1
+    assert "unknown class 'MyLib.Decay'" in capsys.readouterr().err
+    monkeypatch.setenv("MODELICAPATH", str(tmp_path / "lib"))
+    assert main(["build", "MyLib.Decay", "--out", str(out)]) == 0
+    assert main(["build", "MyLib.Broken", "--out", str(out)]) == 1
+    assert capsys.readouterr().err.startswith(f"cosim build: error: {lib / 'Broken.mo'}:4:1: syntax error")

@@ -33,8 +33,10 @@ def _cli(argv, capsys):
     code = cli.main(argv)
     err = capsys.readouterr().err
     assert "Traceback" not in err
-    assert err.count("\n") == 1 and err.endswith("\n"), err
-    return code, err.strip()
+    # the error is one line; before it may stand the FMU resolver's notes ("rebuilding X.fmu: ...")
+    lines = [line for line in err.splitlines() if not line.startswith("rebuilding ")]
+    assert len(lines) == 1 and err.endswith("\n"), err
+    return code, lines[0]
 
 
 def _scenario(tmp_path, old, new):

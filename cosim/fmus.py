@@ -48,11 +48,11 @@ def model_fmu(class_name, fmu_dir=FMUS, roots=None):
     from cosim.compiler.library import library_roots
     from cosim.compiler.provenance import read_record, staleness
 
-    roots = tuple(roots or library_roots())
     path = Path(fmu_dir) / (class_name.replace(".", "_") + ".fmu")
-    shipped = _shipped(class_name, path)
+    shipped = None if roots else _shipped(class_name, path, library_roots())
     if shipped is not None:
         return shipped
+    roots = tuple(roots or library_roots())
     if path.is_file():
         reason = staleness(path, class_name, roots, _flatten)
         if reason is None:
@@ -63,14 +63,19 @@ def model_fmu(class_name, fmu_dir=FMUS, roots=None):
     return path
 
 
-def _shipped(class_name, path):
-    """The repository's FMU of a FlexArms class for a project without one (None unless up to date
-    with the shipped library; checked against it alone, so its build record is never rewritten)."""
+def _shipped(class_name, path, roots):
+    """The repository's FMU of a FlexArms class for a project without one: None unless FlexArms
+    comes from the shipped library alone (no other root of ``roots`` holds one) and the FMU is up to
+    date with it (checked against it alone, so its build record is never rewritten)."""
     from cosim.compiler.library import DEFAULT_LIBRARY
     from cosim.compiler.provenance import staleness
 
     shipped = FMUS / path.name
     if path.is_file() or not class_name.startswith("FlexArms.") or not shipped.is_file():
+        return None
+    others = [Path(r) for r in roots if Path(r).resolve() != DEFAULT_LIBRARY.resolve()]
+    if any(r.name in ("FlexArms", "FlexArms.mo") or (r / "FlexArms").exists() or (r / "FlexArms.mo").exists()
+           for r in others):
         return None
     if shipped.resolve() == path.resolve():
         return None

@@ -89,7 +89,7 @@ def test_library_roots_from_the_option_and_modelicapath(tmp_path, monkeypatch, c
     lib = tmp_path / "lib" / "MyLib"
     lib.mkdir(parents=True)
     (lib / "package.mo").write_text("package MyLib\nend MyLib;\n")
-    (lib / "Decay.mo").write_text("within MyLib;\nmodel Decay\n  Real x(start = 1);\nequation\n"
+    (lib / "Decay.mo").write_text("within MyLib;\nmodel Decay\n  Real x(start = 1, fixed = true);\nequation\n"
                                   "  der(x) = -x;\nend Decay;\n")
     (lib / "Broken.mo").write_text("within MyLib;\nmodel Broken\n  Real x\nend Broken;\n")
     out = tmp_path / "out"

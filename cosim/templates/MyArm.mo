@@ -6,10 +6,10 @@ model MyArm "My one-link arm with an elastic joint: edit the values, add your ow
   parameter FlexArms.Units.Length d = 0.3 "distance of the link centre of mass from the joint axis";
   parameter FlexArms.Units.Acceleration g0 = 9.81 "gravity acceleration";
   input FlexArms.Units.Torque tau "motor torque";
-  output FlexArms.Units.Angle q(start=0) "link angle";
-  output FlexArms.Units.Angle theta(start=0) "motor angle";
-  output FlexArms.Units.AngularVelocity dq(start=0) "link angular velocity";
-  output FlexArms.Units.AngularVelocity dtheta(start=0) "motor angular velocity";
+  output FlexArms.Units.Angle q(start=0, fixed=true) "link angle";
+  output FlexArms.Units.Angle theta(start=0, fixed=true) "motor angle";
+  output FlexArms.Units.AngularVelocity dq(start=0, fixed=true) "link angular velocity";
+  output FlexArms.Units.AngularVelocity dtheta(start=0, fixed=true) "motor angular velocity";
   FlexArms.Units.Torque g "gravity torque g(q)";
 equation
   g = m*g0*d*sin(q);

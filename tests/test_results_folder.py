@@ -48,7 +48,7 @@ def test_a_run_replaces_the_whole_folder_and_an_interrupted_one_leaves_it(ej1, m
 
     def interrupted(*args):
         calls.append(args)
-        if len(calls) == 2:  # the main run is written, Ctrl-C before its variant is
+        if len(calls) == 2:  # one run written into the fresh folder, Ctrl-C before the other is
             raise KeyboardInterrupt
         write(*args)
 

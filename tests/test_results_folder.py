@@ -33,7 +33,7 @@ def test_a_run_replaces_the_whole_folder_and_an_interrupted_one_leaves_it(ej1, m
     folder = ej1.parent / "results" / "ej1_tracking"
     assert cli.main(["run", str(ej1)]) == 0
     (folder / "stale.txt").write_text("from another run")
-    assert cli.main(["run", str(ej1), "--set", "controller.Kp=420"]) == 0
+    assert cli.main(["run", str(ej1)]) == 0
     assert "stale.txt" not in _digest(folder)
     before = _digest(folder)
     assert {"result.csv", "result.mat", "metrics.json", "feedforward.csv",

@@ -10,21 +10,12 @@ Run: .venv/bin/python bench/end_effector.py
 import time
 
 import numpy as np
+from timing import best_time
 
 from cosim.planner.end_effector import OutputPath, invert_periodic
 from cosim.planner.flexible_arm import load_flexible_arm
 
 __all__ = ["main"]
-
-
-def _best(fun, repeat):
-    """Best wall time of ``repeat`` calls (s)."""
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fun()
-        times.append(time.perf_counter() - start)
-    return min(times)
 
 
 def main():
@@ -35,7 +26,7 @@ def main():
     rows = []
     for n, repeat in ((4_000, 10), (64_000, 3)):
         iterations = len(invert_periodic(arm, path, (0.0, 4.0), n).history)
-        t = _best(lambda: invert_periodic(arm, path, (0.0, 4.0), n), repeat)
+        t = best_time(lambda: invert_periodic(arm, path, (0.0, 4.0), n), repeat)
         rows.append((n, t))
         print(f"end-effector inversion N = {n:>6}: {1e3 * t:8.1f} ms ({iterations} iterations, best of {repeat})")
     (n1, t1), (n2, t2) = rows

@@ -7,26 +7,16 @@ banded least-squares solve should grow about linearly (a dense KKT solve would g
 Run: .venv/bin/python bench/flexible_inversion.py
 """
 
-import time
 import warnings
 
 import numpy as np
+from timing import best_time
 
 from cosim.planner.kwon_book import AccelerationProfile, arm_matrices
 from cosim.planner.stable_inversion import InverseSystem, invert_frequency_domain, invert_time_domain
 from cosim.fmus import fmu_path
 
 __all__ = ["main"]
-
-
-def _best(fun, repeat):
-    """Best wall time of ``repeat`` calls (s)."""
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fun()
-        times.append(time.perf_counter() - start)
-    return min(times)
 
 
 def main():
@@ -39,8 +29,8 @@ def main():
         t = np.linspace(-0.3, 1.1, n)
         u = np.vstack([profile.derivative(t, k) for k in range(3)])
         repeat = 20 if n < 10_000 else 3
-        td = _best(lambda: invert_time_domain(system, t, u), repeat)
-        fd = _best(lambda: invert_frequency_domain(arm["M"], arm["D"], arm["K"], arm["B"], t, u[2], padding=1.0),
+        td = best_time(lambda: invert_time_domain(system, t, u), repeat)
+        fd = best_time(lambda: invert_frequency_domain(arm["M"], arm["D"], arm["K"], arm["B"], t, u[2], padding=1.0),
                    repeat)
         rows.append((n, td, fd))
         print(f"stable inversion N = {n:>7}: time domain {1e3 * td:8.2f} ms, FFT (Bayo, padding 1) "
@@ -59,7 +49,7 @@ def _rest_tails(arm):
     A, b = state_space(arm["M"], arm["D"], arm["K"], arm["B"])
     x0 = np.zeros(A.shape[0])
     x0[1] = 1e-3
-    times = [_best(lambda: transfer_torque(A, b, 1e-4, n, x0, np.zeros_like(x0), (0, 0, 0, 0)), 3)
+    times = [best_time(lambda: transfer_torque(A, b, 1e-4, n, x0, np.zeros_like(x0), (0, 0, 0, 0)), 3)
              for n in (1_000, 10_000)]
     print(f"rest tail n = 1000: {1e3 * times[0]:.1f} ms, n = 10000: {1e3 * times[1]:.1f} ms, "
           f"growth x{times[1] / times[0]:.1f} for x10 steps")

@@ -25,6 +25,7 @@ from cosim.compiler.causalize import causalize
 from cosim.compiler.frontend import flatten_class
 from cosim.compiler.library import parse_library
 from cosim.fmus import FMUS
+from timing import best_time
 
 
 def _cpu():
@@ -54,10 +55,6 @@ def main():
             print(f"{name:45s} {t_flat:10.3f} {t_caus:12.3f} {t_build:9.3f} {cpu:12.3f} {t_build / t_flat:14.1f}")
 
 
-def _best(fun, repeat=5):
-    return min(_timed(fun)[1] for _ in range(repeat))
-
-
 def master_overhead():
     import numpy as np
     from fmpy import simulate_fmu
@@ -83,7 +80,7 @@ def master_overhead():
         simulate_fmu(plant, fmi_type="CoSimulation", stop_time=sim["stop"], step_size=sim["step"],
                      output_interval=sim["step"], input=inp, start_values={"D": 0.0})
 
-    t_master, t_fmpy = _best(closed_loop), _best(plant_alone)
+    t_master, t_fmpy = best_time(closed_loop), best_time(plant_alone)
     print(f"\nmaster overhead (ej1_tracking, {sim['stop']} s at {sim['step'] * 1e3:g} ms, best of 5):")
     print(f"  master (default engine, System.open included), plant + controller + table: {t_master:.4f} s")
     print(f"  fmpy.simulate_fmu, plant + table:   {t_fmpy:.4f} s")

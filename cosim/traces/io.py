@@ -39,11 +39,13 @@ def atomic_folder(target):
     The old ``target`` (if any) stays whole until the new one is complete: it is renamed aside,
     the new folder renamed onto ``target``, then the old one removed (two renames in the same
     folder, microseconds apart). On any failure, Ctrl-C included, the temporary folder is removed
-    and ``target`` is left as it was. The folder gets the user's umask (mkdtemp makes it 0700).
+    and ``target`` is left as it was, and so are the folders above it (made only for it). The folder gets the user's umask (mkdtemp makes it 0700).
     """
     target = Path(target)
+    created = [p for p in target.parents if not p.exists()]  # deepest first
     target.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.new.", dir=target.parent))
+    done = False
     try:
         yield tmp
         os.chmod(tmp, 0o777 & ~_umask())
@@ -52,11 +54,17 @@ def atomic_folder(target):
             old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old.", dir=target.parent))
             os.replace(target, old / target.name)
         os.replace(tmp, target)
+        done = True
         if old is not None:
             shutil.rmtree(old, ignore_errors=True)
     finally:
         if tmp.exists():
             shutil.rmtree(tmp, ignore_errors=True)
+        for folder in created if not done else ():  # a failed run leaves no empty results/ behind
+            try:
+                folder.rmdir()
+            except OSError:
+                break
 
 
 def _umask():

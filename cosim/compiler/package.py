@@ -13,6 +13,7 @@ import subprocess
 import tempfile
 import uuid
 import zipfile
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import casadi as ca
@@ -66,27 +67,24 @@ _LINK_FLAGS = ("-shared", "-static-libgcc")
 
 
 def _compile(sources_dir, binary, files, platform="linux64"):
-    """Compile ``files`` ({name: optimisation flag}) for ``platform`` and link the binary: one
-    compiler call per optimisation flag (the platform's flags with -O2 replaced)."""
+    """Compile ``files`` ({name: optimisation flag}) for ``platform`` and link the binary.
+
+    Each file is compiled in its own compiler process, as many at once as there are cores (the
+    platform's flags with -O2 replaced by the file's level), the largest first; then one link.
+    """
     compiler, flags, _suffix, package = PLATFORMS[platform]
     flags = CFLAGS if flags is None else flags
     if shutil.which(compiler) is None:
         raise BackendUnavailableError(f"'{compiler}' is not on PATH: the {platform} binary cannot be built "
                                       f"(Debian package {package})")
     binary.parent.mkdir(parents=True, exist_ok=True)
-    groups = {}
-    for name, opt in files.items():
-        groups.setdefault(opt, []).append(str(sources_dir / name))
-    options = {opt: [opt if f == "-O2" else f for f in flags] for opt in groups}
-    if len(groups) == 1:
-        ((opt, paths),) = groups.items()
-        _run([compiler, *options[opt], f"-I{sources_dir}", *paths, "-o", str(binary), "-lm"])
-        return
+    order = sorted(files, key=lambda name: -(sources_dir / name).stat().st_size)
     with tempfile.TemporaryDirectory(prefix="cosim_obj_") as obj_dir:
-        for opt, paths in groups.items():
-            _run([compiler, *(f for f in options[opt] if f not in _LINK_FLAGS), f"-I{sources_dir}", "-c", *paths],
-                 cwd=obj_dir)
-        objects = sorted(str(p) for p in Path(obj_dir).glob("*.o"))
+        commands = [[compiler, *(files[name] if f == "-O2" else f for f in flags if f not in _LINK_FLAGS),
+                     f"-I{sources_dir}", "-c", str(sources_dir / name), "-o", str(Path(obj_dir) / f"{name}.o")]
+                    for name in order]
+        _run_parallel(commands)
+        objects = [str(Path(obj_dir) / f"{name}.o") for name in order]
         _run([compiler, *(f for f in flags if f in _LINK_FLAGS), *objects, "-o", str(binary), "-lm"])
 
 
@@ -94,6 +92,13 @@ def _run(cmd, cwd=None):
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=cwd)
     if proc.returncode != 0:
         raise BuildError(f"{cmd[0]} failed ({' '.join(cmd)}):\n{proc.stderr[-4000:]}")
+
+
+def _run_parallel(commands):
+    """Run the compiler commands, at most one per core at a time; the first failure is raised."""
+    with ThreadPoolExecutor(max_workers=max(1, os.cpu_count() or 1)) as pool:
+        for future in [pool.submit(_run, cmd) for cmd in commands]:
+            future.result()
 
 
 def _documentation(flat):

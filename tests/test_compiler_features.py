@@ -63,17 +63,24 @@ def _instantiate(cls, path, tmp_path, log):
     return fmu, md, callbacks
 
 
+def _initialized_slave(path, tmp_path):
+    """A CS instance of the FMU at ``path``, initialised at t = 0: (fmu, value references, log)."""
+    log = _Log()
+    fmu, md, cb = _instantiate(FMU2Slave, path, tmp_path, log)
+    fmu._callbacks_keepalive = cb  # the C side holds pointers into them
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    return fmu, {v.name: v.valueReference for v in md.modelVariables}, log
+
+
 def test_diverging_state_discards_the_step_at_the_last_successful_time(tmp_path):
     """x' = x^2, x(0) = 1 has x = 1 / (1 - t): a step across t = 1 cannot be completed."""
     from fmpy.fmi2 import fmi2LastSuccessfulTime
     from cosim.errors import InitializationWarning
     with pytest.warns(InitializationWarning, match="CompilerTests.BlowUp: state x without fixed = true"):
         (path,) = build(["CompilerTests.BlowUp"], out_dir=tmp_path, roots=[TEST_LIBRARY])
-    log = _Log()
-    fmu, md, _cb = _instantiate(FMU2Slave, path, tmp_path, log)
-    fmu.setupExperiment(startTime=0.0)
-    fmu.enterInitializationMode()
-    fmu.exitInitializationMode()
+    fmu, _vr, log = _initialized_slave(path, tmp_path)
     fmu.doStep(0.0, 0.5)  # x(0.5) = 2: fine
     with pytest.raises(FMICallException) as info:
         fmu.doStep(0.5, 1.0)  # x escapes to infinity at t = 1
@@ -89,12 +96,7 @@ def test_step_failing_mid_step_keeps_states_of_the_last_successful_time(tmp_path
     """x' = -1, y = sqrt(x), x(0) = 1: every model evaluation after t = 1 is NaN."""
     from fmpy.fmi2 import fmi2LastSuccessfulTime, fmi2Terminated
     (path,) = build(["CompilerTests.DomainEnd"], out_dir=tmp_path, roots=[TEST_LIBRARY])
-    log = _Log()
-    fmu, md, _cb = _instantiate(FMU2Slave, path, tmp_path, log)
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    fmu.setupExperiment(startTime=0.0)
-    fmu.enterInitializationMode()
-    fmu.exitInitializationMode()
+    fmu, vr, log = _initialized_slave(path, tmp_path)
     fmu.doStep(0.0, 0.75)
     with pytest.raises(FMICallException) as info:
         fmu.doStep(0.75, 0.5)
@@ -114,14 +116,8 @@ def test_step_failing_mid_step_keeps_states_of_the_last_successful_time(tmp_path
 
 def test_assert_becomes_fmi2error_with_its_message(tmp_path):
     """assert(x > 0.5) with x = 1 - t: CS stops at t = 0.5 with fmi2Error; ME refuses x = 0.4."""
-    from fmpy.fmi2 import fmi2LastSuccessfulTime
     (path,) = build(["CompilerTests.AssertFloor"], out_dir=tmp_path, roots=[TEST_LIBRARY])
-    log = _Log()
-    fmu, md, _cb = _instantiate(FMU2Slave, path, tmp_path, log)
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    fmu.setupExperiment(startTime=0.0)
-    fmu.enterInitializationMode()
-    fmu.exitInitializationMode()
+    fmu, vr, log = _initialized_slave(path, tmp_path)
     fmu.doStep(0.0, 0.4)
     with pytest.raises(FMICallException) as info:
         fmu.doStep(0.4, 0.2)

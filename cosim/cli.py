@@ -228,7 +228,7 @@ def _row_line(row):
     return f"  {row['method']} #{row['run']}: {status}"
 
 
-REPORTS = ["cosim.reports.elastic_joint:main", "cosim.reports.flexible:table", "cosim.analysis.hybrid_report:report",
+REPORTS = ["cosim.reports.elastic_joint:main", "cosim.reports.flexible:table", "cosim.reports.hybrid:report",
            "cosim.reports.flexarm:report", "cosim.reports.shaping:report"]
 
 

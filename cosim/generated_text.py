@@ -1,4 +1,11 @@
-"""Compare generated text by its numbers, not its last bits.
+"""Numbers as text, the two ways the project writes them, and generated text compared by its numbers.
+
+- :func:`format_exact`: the lossless literal, the shortest decimal that reads back as the same
+  double. For what a program reads again (model description and SSP XML attributes, C sources,
+  CSV cells): nothing is rounded away.
+- :func:`format_number`: 12 significant digits, for generated Modelica text that the
+  repository stores and compares across machines (below): the last bits, which differ between
+  machines, are rounded away on purpose.
 
 Files that the package generates and the repository stores (the example arms written by
 ``cosim beam-data``, the linearizing controller) hold numbers computed with libm and BLAS, whose
@@ -20,9 +27,12 @@ fail only if a machine puts the value within about 1e-15 of a rounding boundary 
 import math
 import re
 
-__all__ = ["numeric_mismatches", "format_number", "SIGNIFICANT_DIGITS", "RTOL", "LINE_RTOL"]
+__all__ = ["numeric_mismatches", "format_number", "format_exact", "EXACT_FORMAT", "SIGNIFICANT_DIGITS", "RTOL", "LINE_RTOL"]
 
 SIGNIFICANT_DIGITS = 12
+# format_exact's concept for numpy.savetxt, which takes a printf format: 17 significant digits
+# always read back as the same double (not always the shortest text; fast on large tables)
+EXACT_FORMAT = "%.17g"
 # Rounding to 12 significant digits moves a number by at most 5e-12 of itself; machines were seen
 # to differ by 4e-15 of it (issue 11). 1e-11 of the number covers both with a margin.
 RTOL = 1e-11
@@ -48,6 +58,30 @@ def format_number(value, digits=SIGNIFICANT_DIGITS):
         raise ValueError(f"{value} has no Modelica literal")
     text = f"{value:.{digits}g}"
     return text if any(c in text for c in ".eE") else text + ".0"
+
+
+def format_exact(value):
+    """The shortest decimal text that reads back as exactly ``float(value)`` (lossless).
+
+    Valid as an XML ``xs:double``, a C ``double`` literal and a CSV cell.
+
+    Raises
+    ------
+    ValueError
+        For inf and NaN, which have no literal in C and are spelled otherwise in XML: the caller
+        decides what a non-finite value means.
+
+    Examples
+    --------
+    >>> format_exact(0.1 + 0.2)
+    '0.30000000000000004'
+    >>> format_exact(1e-5)
+    '1e-05'
+    """
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"{value} has no exact decimal literal")
+    return repr(value)
 
 
 def _is_integer(token):

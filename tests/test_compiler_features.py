@@ -17,9 +17,23 @@ from cosim.compiler.omc import omc_available
 TEST_LIBRARY = Path(__file__).resolve().parent / "modelica" / "CompilerTests"
 
 
-def test_division_maps_to_truediv():
-    # pymoca 0.12 maps '/' to MX.__div__, which CasADi 3.8 removed; the MassMatrix model divides
-    assert pm_gen.OP_MAP["/"] == "__truediv__"
+def test_mends_patch_nothing_process_wide(tmp_path):
+    """pymoca's operator table and casadi.Function.__init__ are the same objects, with the same
+    content, after importing the front end, after a build that needs the mends (a package
+    function, divisions) and after a build that fails inside the generator."""
+    import casadi as ca
+
+    from cosim.compiler import frontend  # noqa: F401  (importing it once patched OP_MAP)
+    from cosim.errors import UnknownFunctionError
+
+    op_map, init = dict(pm_gen.OP_MAP), ca.Function.__init__
+    assert op_map["/"] == "__div__"  # pymoca 0.12's own entry, left alone
+    build(["CompilerTests.Functions.Friction"], out_dir=tmp_path, roots=[TEST_LIBRARY])
+    assert pm_gen.OP_MAP == op_map and ca.Function.__init__ is init
+    bad = Path(__file__).resolve().parent / "modelica" / "bad" / "UnknownFunction"
+    with pytest.raises(UnknownFunctionError):
+        build(["UnknownFunction"], out_dir=tmp_path / "bad", roots=[bad])
+    assert pm_gen.OP_MAP == op_map and ca.Function.__init__ is init
 
 
 def test_array_start_referring_to_parameter_is_calculated(test_fmus):

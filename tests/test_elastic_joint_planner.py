@@ -12,6 +12,7 @@ from cosim.planner.profiles import MultiJoint, RestToRest, StateToState
 from cosim.runner import run_scenario
 from cosim.scenario import load_scenario
 from cosim.traces.io import read_csv
+from cosim.traces.metrics import max_tracking_error, tracking_error
 
 from test_model_library import two_link_terms
 
@@ -85,19 +86,15 @@ def ej2(tmp_path_factory):
     return out, {name: run_scenario(name, results=out) for name in ("ej2_tracking", "ej2full_tracking")}
 
 
-def _motion_error(folder, T):
-    r = read_csv(folder / "result.csv")
-    inside = r["time"] <= T + 1e-9
-    return max(np.max(np.abs(r[f"plant.q[{i}]"] - r[f"feedforward.q_d[{i}]"])[inside]) for i in (1, 2))
-
-
 def test_open_loop_feedforward_on_the_plant_fmus(ej2):
-    out, _ = ej2
-    exact = _motion_error(out / "ej2_tracking" / "open_loop", 1.5)
-    full = _motion_error(out / "ej2full_tracking" / "open_loop", 1.5)
-    reduced_on_full = _motion_error(out / "ej2full_tracking" / "reduced_open_loop", 1.5)
+    _, metrics = ej2
+    motion = {(name, v): metrics[name]["variants"][v]["max_tracking_error_motion"]
+              for name, v in (("ej2_tracking", "open_loop"), ("ej2full_tracking", "open_loop"),
+                              ("ej2full_tracking", "reduced_open_loop"))}
+    exact, full, reduced_on_full = motion.values()
     print(f"open loop, max link error over the motion: ej2_tracking {exact:.2e} rad, ej2full_tracking "
           f"{full:.2e} rad, reduced-model feedforward on the full plant {reduced_on_full:.2e} rad")
+    assert all(metrics[name]["variants"][v]["T_end"] == 1.5 for name, v in motion)  # the scenarios' T_end
     assert exact <= 1e-4 and full <= 1e-4
     assert reduced_on_full >= 100 * full
 
@@ -114,7 +111,7 @@ def test_pd_with_feedforward_is_robust_to_stiffness_error(ej2):
 def test_error_from_an_offset_start_decays(ej2):
     out, _ = ej2
     r = read_csv(out / "ej2_tracking" / "offset_start" / "result.csv")
-    err = np.abs(r["plant.q[1]"] - r["feedforward.q_d[1]"])
+    err = np.abs(tracking_error(r, ["plant.q[1]"], ["feedforward.q_d[1]"])[0])
     assert err[0] == pytest.approx(0.05, abs=1e-12)
     late = err[r["time"] >= 2.0]
     assert np.max(late) < 1e-3 * err[0]
@@ -150,8 +147,8 @@ def test_motor_trajectory_task(tmp_path):
     run_scenario("ej1_motor_trajectory", results=tmp_path)
     r = read_csv(tmp_path / "ej1_motor_trajectory" / "result.csv")
     # the motor follows theta_d; the link follows the planner's forward-integrated q_d
-    assert np.max(np.abs(r["plant.theta"] - r["feedforward.theta_d[1]"])) < 1e-4
-    assert np.max(np.abs(r["plant.q"] - r["feedforward.q_d[1]"])) < 1e-4
+    assert max_tracking_error(r, ["plant.theta"], ["feedforward.theta_d[1]"]) < 1e-4
+    assert max_tracking_error(r, ["plant.q"], ["feedforward.q_d[1]"]) < 1e-4
 
 
 def test_motor_trajectory_planner_against_scipy(tmp_path):

@@ -15,6 +15,7 @@ from cosim.planner.flexible_link import fmu_parameters, parameter_array
 from cosim.runner import plan_scenario, run_scenario
 from cosim.scenario import load_scenario
 from cosim.traces.io import read_csv
+from cosim.traces.metrics import max_tracking_error
 
 FOREARM = "FlexArms.FlexibleLink.TwoLinkFlexForearm"
 TIP = ["theta[1]", "y_tip"]
@@ -243,8 +244,8 @@ def runs(tmp_path_factory):
 
 
 def _errors(d):
-    return [float(np.max(np.abs(d[y] - d[yd]))) for y, yd in (("plant.theta[1]", "desired.y_d[1]"),
-                                                              ("plant.y_tip", "desired.y_d[2]"))]
+    return [max_tracking_error(d, [y], [yd]) for y, yd in (("plant.theta[1]", "desired.y_d[1]"),
+                                                           ("plant.y_tip", "desired.y_d[2]"))]
 
 
 def test_scenario_tracks_the_end_effector(runs):

@@ -22,7 +22,7 @@ from cosim.runner import run_scenario
 from cosim.scenario import SCENARIO_DIR
 from cosim.master.algorithm import RunResult
 from cosim.traces.io import read_csv
-from cosim.traces.metrics import compute_metrics
+from cosim.traces.metrics import compute_metrics, tracking_error
 
 MOVE_KB = 40 / 47  # 40 in tip move on the 47 in link (48.76 deg)
 
@@ -123,7 +123,7 @@ def test_fl1_scenario_open_loop_and_pd(tmp_path):
     assert max(ratios) < 1e-4 and metrics["residual_vibration"] < 1e-4  # issue 6
     at_T = np.argmin(np.abs(t - 2.0))
     for name in ("plant.y_tip", "plant.theta_joint"):  # both meet y_d at T (Fig. 3)
-        assert abs(d[name][at_T] - d["desired.y_d[1]"][at_T]) < 1e-5
+        assert abs(tracking_error(d, [name], ["desired.y_d[1]"])[0, at_T]) < 1e-5
     assert metrics["variants"]["pd"]["max_tracking_error"] < 1.1 * metrics["max_tracking_error"]
 
 

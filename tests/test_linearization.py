@@ -247,7 +247,7 @@ def test_model_mismatch_is_seen(tmp_path):
 
 
 def test_step_on_y1_alone_leaves_y2_within_1e_6(hybrid):
-    from cosim.analysis.hybrid_report import decoupling
+    from cosim.reports.hybrid import decoupling
 
     folder, _ = hybrid
     y2_max, y1_end = decoupling(folder / "step_y1")
@@ -255,7 +255,7 @@ def test_step_on_y1_alone_leaves_y2_within_1e_6(hybrid):
 
 
 def test_v_pulse_gives_four_integrators(hybrid):
-    from cosim.analysis.hybrid_report import pulse_errors
+    from cosim.reports.hybrid import pulse_errors
     from cosim.scenario import load_scenario
 
     folder, _ = hybrid
@@ -269,7 +269,7 @@ def test_v_pulse_gives_four_integrators(hybrid):
 
 
 def test_comparison_with_motor_pd_and_feedforward(hybrid, capsys):
-    from cosim.analysis.hybrid_report import comparison_table
+    from cosim.reports.hybrid import comparison_table
     from cosim.traces.io import read_csv
 
     folder, metrics = hybrid

@@ -5,7 +5,7 @@ import pytest
 
 from cosim.errors import ScenarioError
 from cosim.master.algorithm import RunResult
-from cosim.traces.metrics import compute_metrics
+from cosim.traces.metrics import compute_metrics, max_tracking_error, tracking_error
 
 H = 1e-3
 
@@ -96,3 +96,21 @@ def test_held_samples_off_the_grid_fall_back_to_every_row_and_say_so():
     off_grid = np.arange(0.0005, 0.9, 0.002)  # between the rows
     m = compute_metrics(data, {"y": ["y"], "y_d": ["ff.y_d"], "T_end": 1.0}, run, held_tables={"ff": off_grid})
     assert m["metrics_grid"] == "every row (the samples of held table 'ff' do not fall on the recorded rows)"
+
+
+def test_motion_window_and_tracking_error_functions(trace):
+    """max_tracking_error_motion: max |y - y_d| over t <= T_end. The trace tracks exactly during the
+    ramp, so it is 0 at T_end = 1 and ring(0.25) at T_end = 1.25 (the cosine is 0 at s = 0.05,
+    0.15 ...: the largest excursion on [1, 1.25] is the first sample after the ramp)."""
+    assert metrics(trace)["max_tracking_error_motion"] == 0.0
+    late = metrics(trace, T_end=1.25)["max_tracking_error_motion"]
+    assert late == pytest.approx(ring(H), rel=1e-12)
+    s = np.arange(1, 51) * H  # [1.001, 1.05]: the ring decays from ring(H) to ring(0.05) = 0
+    assert max_tracking_error(trace, ["y"], ["y_d"], until=1.05) == pytest.approx(np.max(np.abs(ring(s))), rel=1e-12)
+    # a closed form as y_d: y against the ramp min(t, 1) typed here
+    ramp = np.minimum(trace["time"], 1.0)
+    np.testing.assert_allclose(tracking_error(trace, ["y"], [ramp])[0],
+                               np.where(trace["time"] > 1, ring(np.clip(trace["time"] - 1, 0, None)), 0.0),
+                               rtol=0, atol=1e-15)
+    with pytest.raises(ScenarioError, match="y has 1 signals but y_d has 2"):
+        tracking_error(trace, ["y"], ["y_d", "y_d"])

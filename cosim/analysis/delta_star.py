@@ -21,6 +21,7 @@ import casadi as ca
 import numpy as np
 
 from cosim.analysis.lie import ZERO_TOL, generic_rank, lie_covector
+from cosim.numerics import generic_rank as generic_rank_of_values
 
 __all__ = ["DeltaStarResult", "delta_star"]
 
@@ -65,15 +66,8 @@ def _independent_rows(system, mat):
 
 
 def _rank_num(vals):
-    """Generic rank of stacked numeric matrices (points, rows, cols), rows scaled to unit length."""
-    best = 0
-    for mat in vals:
-        norms = np.linalg.norm(mat, axis=1)
-        mat = mat[norms > 0] / norms[norms > 0, None]
-        if mat.size:
-            sv = np.linalg.svd(mat, compute_uv=False)
-            best = max(best, int(np.sum(sv > 1e-8 * sv[0])))
-    return best
+    """Generic rank of stacked numeric matrices (points, rows, cols): :func:`cosim.numerics.generic_rank`."""
+    return generic_rank_of_values(vals)[0]
 
 
 def _kernel_forms(system, basis, tags):

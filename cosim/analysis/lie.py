@@ -8,7 +8,8 @@ expressions). Then ``f = dx(x, 0)``, ``g = d dx / du`` and ``h`` = the declared 
 Generic ranks and zero tests are numeric at ``N_POINTS`` random states (uniform in [-1, 1], the
 parameters at their Modelica values), with scale-free tolerances: an entry L_g lambda is zero
 when |d lambda . g_j| <= ZERO_TOL |d lambda| |g_j| at every point, and a rank counts singular
-values above RANK_TOL times the largest one after the rows have been scaled to unit length.
+values above RANK_TOL times the largest one after the rows have been scaled to unit length
+(:mod:`cosim.numerics`, the one rank of the project, where that tolerance is justified).
 The gaps actually seen are reported by :func:`generic_rank` (``margin``) so a test can check
 that the decision is far from the threshold.
 """
@@ -19,13 +20,14 @@ import casadi as ca
 import numpy as np
 
 from cosim.errors import AnalysisError, StructureError
+from cosim.numerics import RANK_TOL
+from cosim.numerics import generic_rank as numerical_generic_rank
 
 __all__ = ["AnalysisError", "AffineSystem", "affine_system", "lie", "lie_covector", "generic_rank",
            "relative_orders", "theorem1", "N_POINTS", "ZERO_TOL", "RANK_TOL"]
 
 N_POINTS = 4
 ZERO_TOL = 1e-9
-RANK_TOL = 1e-8
 SEED = 20261213
 
 
@@ -182,19 +184,7 @@ def generic_rank(system, rows):
         Smallest ratio (kept singular value / RANK_TOL threshold) or (threshold / dropped
         value) over the points: > 1e3 means a clear decision.
     """
-    vals = system.evaluate(rows)
-    rank, margin = 0, np.inf
-    for mat in vals:
-        norms = np.linalg.norm(mat, axis=1)
-        mat = mat[norms > 0] / norms[norms > 0, None]
-        if mat.size == 0:
-            continue
-        sv = np.linalg.svd(mat, compute_uv=False)
-        thr = RANK_TOL * sv[0]
-        kept, dropped = sv[sv > thr], sv[sv <= thr]
-        rank = max(rank, len(kept))
-        margin = min(margin, kept[-1] / thr, thr / dropped[0] if len(dropped) and dropped[0] > 0 else np.inf)
-    return rank, margin
+    return numerical_generic_rank(system.evaluate(rows))
 
 
 def relative_orders(system):

@@ -22,12 +22,12 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import maximum_bipartite_matching
 
 from cosim.errors import HigherIndexError, SingularModelError, StructureError, UnbalancedModelError
+from cosim.numerics import numerical_rank
 
 __all__ = ["ExplicitModel", "ImplicitBlock", "causalize", "newton_solver"]
 
 NEWTON_TOL = 1e-12
 GENERIC_POINTS = 3
-RANK_TOL = 1e-9
 
 
 @dataclass
@@ -159,8 +159,7 @@ def _generic_rank_check(jac, args, eqs, names):
     for _ in range(GENERIC_POINTS):
         point = [rng.uniform(0.5, 1.5, a.shape) * np.sign(rng.uniform(-1, 1, a.shape)) for a in args]
         mat = np.array(fun(*point))
-        s = np.linalg.svd(mat, compute_uv=False)
-        if s.size and s[-1] > RANK_TOL * max(1.0, s[0]):
+        if numerical_rank(mat)[0] == mat.shape[1]:
             return
     raise SingularModelError(
         f"singular model: equations {', '.join(str(e + 1) for e in eqs)} cannot be solved for "

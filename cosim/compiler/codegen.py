@@ -6,6 +6,7 @@ from pathlib import Path
 import casadi as ca
 
 from cosim.compiler.driver import driver_header, driver_source
+from cosim.generated_text import format_exact
 
 __all__ = ["model_functions", "write_functions", "write_config", "DEFAULT_TOLERANCE", "NL_RESIDUAL_TOL"]
 
@@ -55,7 +56,7 @@ def _m_init(flat):
 
 
 def _c_double(value):
-    return repr(float(value)) if value is not None else "0.0"
+    return format_exact(value) if value is not None else "0.0"
 
 
 def _c_string(text):

@@ -8,6 +8,9 @@ Mends (each covered by a test):
 - functions declared inside a package: CasADi rejects the dotted name ``Pkg.f``;
 - ``diagonal(v)`` of a symbolic vector (a parameter array): pymoca only takes numeric lists;
 - ``a*b`` of two vectors is Modelica's scalar product; pymoca attempts a matrix product.
+
+The mends live in a subclass of pymoca's generator: nothing of pymoca or CasADi is patched (its
+operator table and ``casadi.Function`` stay as they are, in this process and any other).
 """
 
 import math
@@ -26,11 +29,10 @@ from cosim.errors import InitializationWarning, UnknownClassError, UnsupportedCo
 
 __all__ = ["flatten_class"]
 
-pm_gen.OP_MAP["/"] = "__truediv__"
-
 
 class _Generator(pm_gen.Generator):
-    """pymoca's CasADi generator with array literals mended."""
+    """pymoca's CasADi generator with array literals, division, products, ``diagonal`` and
+    package functions mended (see the module docstring)."""
 
     def exitArray(self, tree):
         values = [self.get_mx(e) for e in tree.values]
@@ -44,6 +46,10 @@ class _Generator(pm_gen.Generator):
 
     def exitExpression(self, tree):
         op = tree.operator.name if isinstance(tree.operator, ast.ComponentRef) else tree.operator
+        if op == "/" and len(tree.operands) == 2:  # pymoca's OP_MAP says __div__
+            a, b = (ca.MX(self.get_mx(o)) for o in tree.operands)
+            self.src[tree] = a / b
+            return
         if op == "*" and len(tree.operands) == 2:
             a, b = (self.get_mx(o) for o in tree.operands)
             if all(isinstance(v, (ca.MX, ca.SX)) and v.shape[1] == 1 and v.shape[0] > 1 for v in (a, b)):
@@ -56,19 +62,17 @@ class _Generator(pm_gen.Generator):
                 return
         super().exitExpression(tree)
 
-
-
-def _safe_function_names():
-    """Make CasADi accept functions named like ``Pkg.f`` (pymoca passes the dotted name)."""
-    original = ca.Function.__init__
-
-    def init(self, *args, **kwargs):
-        if args and isinstance(args[0], str) and "." in args[0]:
-            args = (args[0].replace(".", "_"),) + args[1:]
-        original(self, *args, **kwargs)
-
-    ca.Function.__init__ = init
-    return original
+    def get_function(self, function_name):
+        """pymoca's, with the CasADi function named ``Pkg_f`` for the Modelica ``Pkg.f``."""
+        tree = self.root.classes.get(function_name) if function_name not in self.functions else None
+        if tree is None or "." not in tree.name:
+            return super().get_function(function_name)
+        dotted = tree.name
+        tree.name = dotted.replace(".", "_")  # our flattened tree only, for this one call
+        try:
+            return super().get_function(function_name)
+        finally:
+            tree.name = dotted
 
 
 def _find_base(tree, scope, ref):
@@ -170,7 +174,6 @@ def _generate(tree, class_name):
     _lift_asserts(flat.classes[class_name], class_name)
     _restore_declarations(tree, find_class(tree, class_name), class_name, flat.classes[class_name])
     gen = _Generator(flat, class_name, pm_gen._merge_default_options(None))
-    original = _safe_function_names()
     try:
         pm_gen.GeneratorWalker().walk(gen, flat)
     except KeyError as exc:
@@ -181,8 +184,6 @@ def _generate(tree, class_name):
         name = str(exc).removeprefix("Unknown function ").strip()
         raise unknown_function_error(name, class_name, source_places(tree, _lineage(tree, class_name)),
                                      function_names(tree)) from None
-    finally:
-        ca.Function.__init__ = original
     gen.model.simplify({"expand_vectors": True})
     return flat, gen.model
 

@@ -7,6 +7,7 @@ import xml.etree.ElementTree as ET
 import casadi as ca
 
 from cosim import __version__
+from cosim.generated_text import format_exact
 
 __all__ = ["model_description_xml", "DISPLAY_UNITS", "CAPABILITIES", "ME_CAPABILITIES", "CS_CAPABILITIES"]
 
@@ -41,10 +42,6 @@ _CAUSALITY = {
 }
 
 
-def _fmt(value):
-    return repr(float(value))
-
-
 def _attributes(var, calculated_start):
     causality, variability, initial = _CAUSALITY[var.kind]
     if var.output:
@@ -71,11 +68,11 @@ def _type_element(var, initial):
         for key in ("min", "max"):
             value = getattr(var, key)
             if value is not None and math.isfinite(value):
-                elem.set(key, _fmt(value))
+                elem.set(key, format_exact(value))
     if initial in ("exact", "approx") or var.kind == "input":
         start = var.start if var.start is not None else 0.0
         elem.set("start", str(int(start)) if var.type_name == "Integer"
-                 else ("true" if start else "false") if var.type_name == "Boolean" else _fmt(start))
+                 else ("true" if start else "false") if var.type_name == "Boolean" else format_exact(start))
     return elem
 
 
@@ -86,7 +83,7 @@ def _unit_definitions(variables):
         u = ET.SubElement(root, "Unit", name=unit)
         if unit in DISPLAY_UNITS:
             name, factor = DISPLAY_UNITS[unit]
-            ET.SubElement(u, "DisplayUnit", name=name, factor=_fmt(factor))
+            ET.SubElement(u, "DisplayUnit", name=name, factor=format_exact(factor))
     return root if units else None
 
 
@@ -205,7 +202,7 @@ def model_description_xml(flat, ode, guid, source_files):
     ET.SubElement(cats, "Category", name="logStatusDiscard",
                   description="a step or evaluation that could not be completed (fmi2Discard)")
     names = {"StartTime": "startTime", "StopTime": "stopTime", "Tolerance": "tolerance", "Interval": "stepSize"}
-    experiment = {names[k]: _fmt(v) for k, v in flat.experiment.items() if k in names}
+    experiment = {names[k]: format_exact(v) for k, v in flat.experiment.items() if k in names}
     if experiment:
         ET.SubElement(root, "DefaultExperiment", experiment)
     _model_variables(root, flat)

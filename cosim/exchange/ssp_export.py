@@ -23,6 +23,7 @@ from cosim.errors import ExchangeError
 from cosim.exchange.ssp import FA_TYPE, FMU_TYPE, OSP_TYPE, q
 from cosim.exchange.table_fmu import build_table_fmu
 from cosim.fmus import FMUS, REPO, fmu_path
+from cosim.generated_text import format_exact
 from cosim.master.system import parse_connection
 from cosim.runner import plan_scenario
 from cosim.scenario import Scenario, load_scenario
@@ -39,7 +40,7 @@ class NotAppliedWarning(UserWarning):
 
 def _value_text(var_type, value):
     if var_type == "Real":
-        return repr(float(value))
+        return format_exact(value)
     if var_type == "Boolean":
         return "true" if value else "false"
     if var_type in ("Integer", "Enumeration"):
@@ -97,10 +98,10 @@ def _component(elements, name, settings, fmu, md, conns, step):
     _parameters(comp, name, md, settings.get("parameters", {}))
     every = int(settings.get("every", 1))
     if every != 1:
-        _annotate(comp, OSP_TYPE, "StepSizeHint", {"value": repr(every * step)})
+        _annotate(comp, OSP_TYPE, "StepSizeHint", {"value": format_exact(every * step)})
     attrs = {"kind": settings.get("kind", "cs"), "every": every}
     if settings.get("tolerance") is not None:
-        attrs["tolerance"] = repr(float(settings["tolerance"]))
+        attrs["tolerance"] = format_exact(settings["tolerance"])
     ours = _annotate(comp, FA_TYPE, "Component", attrs)
     for var in record:
         ET.SubElement(ours, q("fa", "Record"), variable=var)
@@ -126,10 +127,10 @@ def ssd_text(scenario, fmus, tables):
     for c in conns:
         ET.SubElement(links, q("ssd", "Connection"), startElement=c.source, startConnector=c.source_var,
                       endElement=c.target, endConnector=c.target_var)
-    exp = ET.SubElement(root, q("ssd", "DefaultExperiment"), startTime=repr(float(sim.get("start", 0.0))),
-                        stopTime=repr(float(sim["stop"])))
+    exp = ET.SubElement(root, q("ssd", "DefaultExperiment"), startTime=format_exact(sim.get("start", 0.0)),
+                        stopTime=format_exact(sim["stop"]))
     algo = _annotate(exp, OSP_TYPE, "Algorithm", {})
-    ET.SubElement(algo, q("osp", "FixedStepAlgorithm"), baseStepSize=repr(step))
+    ET.SubElement(algo, q("osp", "FixedStepAlgorithm"), baseStepSize=format_exact(step))
     master = {"algorithm": sim.get("algorithm", "gauss-seidel")}
     if sim.get("order"):
         master["order"] = " ".join(sim["order"])

@@ -5,7 +5,8 @@ import json
 import sys
 from pathlib import Path
 
-from cosim.traces.io import atomic_path, read_csv
+from cosim.errors import CosimError
+from cosim.traces.io import atomic_path
 
 __all__ = ["comparison_rows", "format_table", "main"]
 
@@ -21,31 +22,29 @@ ROWS = [
 ]
 
 
-def _motion_error(folder, t_end):
-    r = read_csv(folder / "result.csv")
-    inside = r["time"] <= t_end + 1e-9
-    errors = [abs(r[n][inside] - r[n.replace("plant.q", "feedforward.q_d")][inside]).max()
-              for n in r.dtype.names if n.startswith("plant.q[")]
-    return max(errors)
-
-
 def comparison_rows(results):
-    """(label, max error over the motion, max error over the run, peak torque) per case."""
+    """(label, max error over the motion, max error over the run, peak torque, T_end) per case run.
+
+    Both errors are the run's metrics (:func:`cosim.traces.metrics.compute_metrics`): the motion
+    ends at the scenario's ``[metrics] T_end``.
+    """
     rows = []
     for scenario, variant, label in ROWS:
-        folder = Path(results) / scenario / (variant or "")
-        metrics_file = folder / "metrics.json"
+        metrics_file = Path(results) / scenario / (variant or "") / "metrics.json"
         if not metrics_file.is_file():
             continue
-        metrics = json.loads(metrics_file.read_text())
-        rows.append((label, _motion_error(folder, 1.5), metrics["max_tracking_error"], metrics["peak_torque"]))
+        m = json.loads(metrics_file.read_text())
+        if "max_tracking_error_motion" not in m:
+            raise CosimError(f"{metrics_file}: no max_tracking_error_motion (written by an older cosim): "
+                         f"run {scenario} again (cosim run {scenario})")
+        rows.append((label, m["max_tracking_error_motion"], m["max_tracking_error"], m["peak_torque"], m["T_end"]))
     return rows
 
 
 def format_table(rows):
     head = f"{'case':58s} {'max |q - q_d| motion':>21s} {'max |q - q_d| run':>18s} {'peak torque':>12s}"
     lines = [head, "-" * len(head)]
-    lines += [f"{label:58s} {m:19.3e} rad {r:14.3e} rad {tau:9.2f} N m" for label, m, r, tau in rows]
+    lines += [f"{label:58s} {m:19.3e} rad {r:14.3e} rad {tau:9.2f} N m" for label, m, r, tau, _ in rows]
     return "\n".join(lines)
 
 
@@ -58,7 +57,9 @@ def main(results=None):
     if not rows:
         print("elastic-joint comparison: run ej2_tracking and ej2full_tracking first (make cosim)")
         return 1
-    text = "Elastic-joint feedforward, measured on the plant FMUs (motion: 0 <= t <= 1.5 s)\n" + format_table(rows)
+    ends = ", ".join(sorted({f"{t_end:g}" for *_, t_end in rows}))
+    text = (f"Elastic-joint feedforward, measured on the plant FMUs (motion: t <= T_end = {ends} s)\n"
+            + format_table(rows))
     print(text)
     with atomic_path(results / "elastic_joint_comparison.txt") as tmp:
         tmp.write_text(text + "\n")

@@ -12,8 +12,10 @@ from pathlib import Path
 import numpy as np
 
 from cosim.fmus import fmu_path
+from cosim.generated_text import format_exact
 from cosim.runner import RESULTS, run_scenario
 from cosim.traces.io import read_csv
+from cosim.traces.metrics import tracking_error
 
 __all__ = ["FIG10_CASES", "COLUMNS", "fig10_rows", "format_table", "write_table", "plot_all", "table", "main"]
 
@@ -66,7 +68,7 @@ def write_table(rows, results=RESULTS):
     with open(folder / "kb_fig10_table.csv", "w") as f:
         f.write("case," + ",".join(COLUMNS) + "\n")
         for label, m in rows.items():
-            f.write(f"{label}," + ",".join("" if m.get(k) is None else repr(m[k]) for k in COLUMNS) + "\n")
+            f.write(f"{label}," + ",".join("" if m.get(k) is None else format_exact(m[k]) for k in COLUMNS) + "\n")
     return md
 
 
@@ -103,6 +105,7 @@ def _deluca_plots(results, out):
     d = read_csv(Path(results) / "fl1_rest_to_rest" / "result.csv")
     t, deg = d["time"], 180 / np.pi
     yd = d["desired.y_d[1]"] * deg
+    err = tracking_error(d, ["plant.theta_joint", "plant.y_tip"], ["desired.y_d[1]"] * 2)
     return [
         _figure(out / "deluca_fig1_flat_output.png", [("y_d (deg)", [(t, yd, "", "-")])],
                 "De Luca Fig. 1: interpolating profile of the design output (15th degree)"),
@@ -111,8 +114,7 @@ def _deluca_plots(results, out):
         _figure(out / "deluca_fig3_joint_tip.png",
                 [("angle (deg)", [(t, d["plant.theta_joint"] * deg, "clamped joint angle", "-"),
                                   (t, d["plant.y_tip"] * deg, "tip angle (8)", "--"), (t, yd, "y_d", ":")]),
-                 ("minus y_d (deg)", [(t, d["plant.theta_joint"] * deg - yd, "joint - y_d", "-"),
-                                      (t, d["plant.y_tip"] * deg - yd, "tip - y_d", "--")])],
+                 ("minus y_d (deg)", [(t, err[0] * deg, "joint - y_d", "-"), (t, err[1] * deg, "tip - y_d", "--")])],
                 "De Luca Fig. 3: plant FMU, open loop"),
         _figure(out / "deluca_fig4_modes.png",
                 [(f"delta_{i}", [(t, d[f"plant.delta[{i}]"], "", "-")]) for i in (1, 2, 3)],
@@ -150,8 +152,9 @@ def _kwon_runs(results, out):
                     "Kwon-Book Fig. 9: open-loop inverse torque on the 4-mode plant FMU")]
     figs.append(_kwon_fig10(results, out, inch))
     r = read_csv(Path(results) / "kb_inverse_joint_pd" / "result.csv")
-    joint_error = np.degrees(r["plant.theta_joint"] - r["desired.theta_d[1]"])
-    strain_error = r["plant.strain_base"] - r["desired.strain_base_d[1]"]
+    joint_error, strain_error = tracking_error(r, ["plant.theta_joint", "plant.strain_base"],
+                                               ["desired.theta_d[1]", "desired.strain_base_d[1]"])
+    joint_error = np.degrees(joint_error)
     figs.append(_figure(out / "kwonbook_fig12_joint_pd.png",
                         [("joint angle (deg)", [(r["time"], np.degrees(r["desired.theta_d[1]"]), "desired", ":"),
                                                 (r["time"], np.degrees(r["plant.theta_joint"]), "plant", "-")]),
@@ -170,7 +173,7 @@ def _kwon_fig10(results, out, inch):
     for (label, name), style in zip(FIG10_CASES.items(), ("-", "--", "-.", ":")):
         r = read_csv(Path(results) / name / "result.csv")
         curves.append((r["time"], r["plant.y_tip"] * inch, label, style))
-        errors.append((r["time"], (r["plant.y_tip"] - r["desired.y_tip_d[1]"]) * inch, label, style))
+        errors.append((r["time"], tracking_error(r, ["plant.y_tip"], ["desired.y_tip_d[1]"])[0] * inch, label, style))
     curves.append((r["time"], r["desired.y_tip_d[1]"] * inch, "desired", "k:"))
     return _figure(out / "kwonbook_fig10_comparison.png",
                    [("tip (in)", curves), ("tip error (in)", errors, {"yscale": "symlog", "linthresh": 1e-2})],

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from cosim.errors import SweepError
+from cosim.generated_text import format_exact
 from cosim.sweep.runs import plan_runs
 from cosim.sweep.task import error_row, row_columns, run_task
 from cosim.traces.io import atomic_path
@@ -144,7 +145,7 @@ def _text(value):
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, float):
-        return "nan" if math.isnan(value) else repr(value)
+        return "nan" if math.isnan(value) else format_exact(value)
     return "" if value is None else str(value)
 
 

@@ -10,6 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
+from cosim.generated_text import EXACT_FORMAT, format_exact
+
 __all__ = ["atomic_path", "atomic_folder", "write_csv", "read_csv", "to_structured", "write_strings", "read_strings"]
 
 
@@ -94,7 +96,7 @@ def write_csv(path, data):
     with atomic_path(path) as tmp:
         header = ",".join(data.dtype.names)
         matrix = np.column_stack([data[n] for n in data.dtype.names]) if len(data) else np.zeros((0, len(data.dtype.names)))
-        np.savetxt(tmp, matrix, delimiter=",", header=header, comments="", fmt="%.17g")
+        np.savetxt(tmp, matrix, delimiter=",", header=header, comments="", fmt=EXACT_FORMAT)
 
 
 def read_csv(path):
@@ -117,7 +119,7 @@ def write_strings(path, log):
         with open(tmp, "w", newline="", encoding="utf-8") as f:
             writer = csv.writer(f)
             writer.writerow(["time", "signal", "value"])
-            writer.writerows([(repr(float(t)), signal, value) for t, signal, value in log])
+            writer.writerows([(format_exact(t), signal, value) for t, signal, value in log])
 
 
 def read_strings(path):

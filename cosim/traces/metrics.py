@@ -4,7 +4,9 @@ import numpy as np
 
 from cosim.errors import ScenarioError
 
-__all__ = ["compute_metrics", "tracking_grid"]
+__all__ = ["compute_metrics", "tracking_grid", "tracking_error", "max_tracking_error"]
+
+_T_TOL = 1e-9  # relative: a row at T_end recorded as t0 + k*h is inside its window
 
 
 def _column(data, name):
@@ -22,8 +24,62 @@ def _deformation(data, spec):
     return _column(data, a) - _column(data, b)
 
 
+def _desired(data, yd):
+    if isinstance(yd, str):
+        return _column(data, yd)
+    return np.broadcast_to(np.asarray(yd, dtype=float), data.shape)
+
+
+def tracking_error(data, ys, yds):
+    """The tracking error y - y_d of every channel: the one place it is computed.
+
+    Parameters
+    ----------
+    data : numpy structured array
+        Recorded result, ``time`` first.
+    ys : list of str
+        The tracked outputs (recorded signal names).
+    yds : list of str, array or float
+        Their desired values: a recorded signal name (``feedforward.q_d[1]``), or an array of
+        one value per row (a closed form), or a constant.
+
+    Returns
+    -------
+    ndarray, shape (len(ys), len(data))
+
+    Examples
+    --------
+    >>> d = np.array([(0.0, 1.0, 0.5)], dtype=[("time", float), ("y", float), ("y_d", float)])
+    >>> tracking_error(d, ["y"], ["y_d"])
+    array([[0.5]])
+    """
+    if len(ys) != len(yds):
+        raise ScenarioError(f"[metrics] y has {len(ys)} signals but y_d has {len(yds)}")
+    return np.stack([_column(data, y) - _desired(data, yd) for y, yd in zip(ys, yds)])
+
+
+def max_tracking_error(data, ys, yds, *, until=None):
+    """max |y - y_d| over all channels, on every row or on the rows with ``time <= until``.
+
+    Parameters
+    ----------
+    data, ys, yds
+        As :func:`tracking_error`.
+    until : float, optional
+        The end of the window (s), typically the scenario's ``[metrics] T_end``.
+
+    Returns
+    -------
+    float
+    """
+    err = tracking_error(data, ys, yds)
+    if until is not None:
+        err = err[:, np.asarray(data["time"], dtype=float) <= until + _T_TOL * max(1.0, abs(until))]
+    return float(np.max(np.abs(err)))
+
+
 def _tracking(data, ys, yds):
-    err = np.stack([_column(data, y) - _column(data, yd) for y, yd in zip(ys, yds)])
+    err = tracking_error(data, ys, yds)
     return float(np.max(np.abs(err))), float(np.sqrt(np.mean(err ** 2)))
 
 
@@ -140,16 +196,24 @@ def compute_metrics(data, spec, run, held_tables=None):
     held_tables : dict, optional
         ``{table name: sample times}`` of the tables held between samples: their y_d are
         compared on those instants (:func:`tracking_grid`, reported as ``metrics_grid``).
+
+    Returns
+    -------
+    dict
+        The keys of docs/design.md; ``max_tracking_error_motion`` is max |y - y_d| over
+        ``time <= T_end`` only (the motion), on the same rows as ``max_tracking_error``.
     """
     ys, yds = spec["y"], spec["y_d"]
     t_end = _motion_end(data, spec)
     rows, grid = tracking_grid(data, yds, held_tables)
     max_err, rms_err = _tracking(data[rows], ys, yds)
+    motion_err = max_tracking_error(data[rows], ys, yds, until=t_end)
     overshoot, settling = _after_motion(data, ys, yds, t_end)
     torques = [np.max(np.abs(_column(data, n))) for n in spec.get("torque", [])]
     return {
         "max_tracking_error": max_err,
         "rms_tracking_error": rms_err,
+        "max_tracking_error_motion": motion_err,
         "metrics_grid": grid,
         "overshoot": overshoot,
         "residual_vibration": _residual_vibration(data, spec.get("deformation", []), t_end),

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import scipy.io
 
+from cosim.generated_text import EXACT_FORMAT
 from cosim.traces.dymola_mat import _ACLASS, _char_columns, _char_rows
 from cosim.traces.io import _umask, to_structured
 
@@ -76,7 +77,7 @@ class ResultFiles:
             self._t[0] = float(matrix[0, 0])
             self._head, header = _mat_header(self.names, self._t[0])
             mat.write(header)
-        np.savetxt(csv, matrix, delimiter=",", fmt="%.17g")
+        np.savetxt(csv, matrix, delimiter=",", fmt=EXACT_FORMAT)
         mat.write(np.ascontiguousarray(matrix, dtype="<f8").tobytes())
         self._t[1] = float(matrix[-1, 0])
         self.rows += len(matrix)

@@ -1,6 +1,7 @@
 """The ``hybrid_linearizing`` numbers: tracking, decoupling, v pulse, and linearizing vs motor PD + feedforward.
 
-``python -m cosim.analysis.hybrid_report`` runs the scenario (all variants) and prints them.
+``python -m cosim.reports.hybrid`` runs the scenario (all variants) and prints them. Every error is
+a tracking error of :mod:`cosim.traces.metrics` (against the recorded y_d or a closed form).
 """
 
 from pathlib import Path
@@ -8,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from cosim.traces.io import read_csv
+from cosim.traces.metrics import max_tracking_error
 
 __all__ = ["SCENARIO", "four_integrators", "pulse_errors", "decoupling", "comparison_table", "summary", "mismatch_table", "main",
            "report"]
@@ -25,13 +27,14 @@ def pulse_errors(folder, planner):
     """Max |y1 - closed form| and max |y2| of the v_pulse variant run in ``folder``."""
     d = read_csv(folder / "result.csv")
     ref = four_integrators(d["time"], planner["amplitude"], planner["t0"], planner["t1"])
-    return float(np.max(np.abs(d["plant.y[1]"] - ref))), float(np.max(np.abs(d["plant.y[2]"]))), float(np.max(np.abs(ref)))
+    return (max_tracking_error(d, ["plant.y[1]"], [ref]), max_tracking_error(d, ["plant.y[2]"], [0.0]),
+            float(np.max(np.abs(ref))))
 
 
 def decoupling(folder):
-    """Max |y2| and the final y1 of the step_y1 variant (y2_d = 0 throughout)."""
+    """Max |y2 - y2_d| and the final y1 of the step_y1 variant (y2_d = 0 throughout)."""
     d = read_csv(folder / "result.csv")
-    return float(np.max(np.abs(d["plant.y[2]"]))), float(d["plant.y[1]"][-1])
+    return max_tracking_error(d, ["plant.y[2]"], ["reference.y_d[2]"]), float(d["plant.y[1]"][-1])
 
 
 def comparison_table(metrics):
@@ -77,14 +80,23 @@ def mismatch_table(results, plant_parameters=None):
         comparison_table({**lin, "variants": {"motor_pd": pd}})
 
 
-def main(results=None):
-    """Run the scenario with its variants and print every number the issue asks for."""
+def main(results=None, mismatch=None):
+    """Run the scenario with its variants and print every number the issue asks for.
+
+    Parameters
+    ----------
+    results : path, optional
+        The results folder (default: the project's ``results/``).
+    mismatch : path, optional
+        Where the two mismatched-plant runs go (default: ``hybrid_linearizing_mismatch`` in
+        ``results``, beside the scenario's own folder).
+    """
     from cosim.runner import RESULTS, run_scenario
 
     results = Path(results or RESULTS)
     metrics = run_scenario(SCENARIO, results=results)
     print(summary(results))
-    print(mismatch_table(Path("/tmp") / "hybrid_mismatch" if results == RESULTS else results))
+    print(mismatch_table(Path(mismatch) if mismatch else results / f"{SCENARIO}_mismatch"))
     return metrics
 
 

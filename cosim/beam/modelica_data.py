@@ -77,8 +77,8 @@ def _strain_vectors(arm, beam):
     modes = modal_model(beam, frame=arm.frame, n_modes=arm.n_modes).modes
     half = KWON_BOOK_THICKNESS / 2
     base = np.concatenate([[0.0], half * modes.ddphi(0.0)])
-    mid = np.concatenate([[0.0], half * modes.ddphi(beam.length / 2)])
-    return base, mid
+    mid_span = np.concatenate([[0.0], half * modes.ddphi(beam.length / 2)])
+    return base, mid_span
 
 
 def _assumed_arguments(arm, beam, params):
@@ -87,8 +87,8 @@ def _assumed_arguments(arm, beam, params):
             f"C_joint = {_vector(params['C_joint'])}", f"C_tip = {_vector(params['C_tip'])}",
             f"l = {_num(params['l'])}"]
     if arm.extra.get("strain"):
-        base, mid = _strain_vectors(arm, beam)
-        args += [f"C_strain_base = {_vector(base)}", f"C_strain_mid = {_vector(mid)}"]
+        base, mid_span = _strain_vectors(arm, beam)
+        args += [f"C_strain_base = {_vector(base)}", f"C_strain_mid = {_vector(mid_span)}"]
     return args
 
 

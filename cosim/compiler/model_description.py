@@ -182,14 +182,14 @@ def model_description_xml(flat, ode, guid, source_files):
     source_files : list of str
         C files under ``sources/`` (listed for importers that build from source).
     """
-    mid = flat.model_identifier
+    model_id = flat.model_identifier
     root = ET.Element("fmiModelDescription", {
         "fmiVersion": "2.0", "modelName": flat.class_name, "guid": guid,
         "description": flat.description, "generationTool": f"FlexArm CoSim {__version__} (pymoca + CasADi)",
         "generationDateAndTime": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
         "variableNamingConvention": "structured", "numberOfEventIndicators": "0"})
-    me = ET.SubElement(root, "ModelExchange", {"modelIdentifier": mid, **CAPABILITIES, **ME_CAPABILITIES})
-    cs = ET.SubElement(root, "CoSimulation", {"modelIdentifier": mid, **CAPABILITIES, **CS_CAPABILITIES})
+    me = ET.SubElement(root, "ModelExchange", {"modelIdentifier": model_id, **CAPABILITIES, **ME_CAPABILITIES})
+    cs = ET.SubElement(root, "CoSimulation", {"modelIdentifier": model_id, **CAPABILITIES, **CS_CAPABILITIES})
     for parent in (me, cs):
         files = ET.SubElement(parent, "SourceFiles")
         for name in source_files:

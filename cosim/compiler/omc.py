@@ -32,21 +32,21 @@ def build_omc(class_name, out_dir, roots):
         raise BackendUnavailableError("--compiler omc: 'omc' is not on PATH (OpenModelica not installed)")
     from OMPython import OMCSessionZMQ  # imported here: it starts nothing until used
 
-    mid = class_name.replace(".", "_")
+    model_id = class_name.replace(".", "_")
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     session = OMCSessionZMQ()
-    with tempfile.TemporaryDirectory(prefix=f"omc_{mid}_") as tmp:
+    with tempfile.TemporaryDirectory(prefix=f"omc_{model_id}_") as tmp:
         session.sendExpression(f'cd("{tmp}")')
         for root in roots:
             for package in sorted(Path(root).glob("*/package.mo")):
                 if not session.sendExpression(f'loadFile("{package.as_posix()}")'):
                     raise BuildError(f"omc could not load {package}: {session.sendExpression('getErrorString()')}")
         result = session.sendExpression(
-            f'buildModelFMU({class_name}, version="2.0", fmuType="me_cs", fileNamePrefix="{mid}")')
+            f'buildModelFMU({class_name}, version="2.0", fmuType="me_cs", fileNamePrefix="{model_id}")')
         if not result or not Path(result).is_file():
             raise BuildError(f"omc buildModelFMU({class_name}) failed: {session.sendExpression('getErrorString()')}")
-        target = out_dir / f"{mid}.fmu"
+        target = out_dir / f"{model_id}.fmu"
         tmp_target = target.with_name(target.name + ".part")
         shutil.copy(result, tmp_target)
         with zipfile.ZipFile(tmp_target, "a") as zf:  # what it was built from (cosim.compiler.provenance)

@@ -156,8 +156,8 @@ def build_embedded(class_name, out_dir, tree, platforms=("linux64",), numeric_mi
     explicit = causalize(flat, numeric_min)
     staged = build_stages(flat, explicit) if explicit.numeric_blocks else None
     labels = staged.residual_labels() if staged else explicit.residual_labels()
-    mid = flat.model_identifier
-    with tempfile.TemporaryDirectory(prefix=f"cosim_{mid}_") as tmp:
+    model_id = flat.model_identifier
+    with tempfile.TemporaryDirectory(prefix=f"cosim_{model_id}_") as tmp:
         staging = Path(tmp) / "fmu"
         sources = staging / "sources"
         sources.mkdir(parents=True)
@@ -172,7 +172,7 @@ def build_embedded(class_name, out_dir, tree, platforms=("linux64",), numeric_mi
         for platform in platforms:
             if platform not in PLATFORMS:
                 raise BuildError(f"unknown platform '{platform}'; choose from {', '.join(PLATFORMS)}")
-            _compile(sources, staging / "binaries" / platform / f"{mid}{PLATFORMS[platform][2]}", files, platform)
+            _compile(sources, staging / "binaries" / platform / f"{model_id}{PLATFORMS[platform][2]}", files, platform)
         ode = ca.Function("ode_split", [explicit.t, explicit.x, explicit.u, explicit.p, explicit.pc,
                                         explicit.wg], [explicit.dx, explicit.w])
         xml = model_description_xml(flat, ode, guid, list(files))
@@ -184,6 +184,6 @@ def build_embedded(class_name, out_dir, tree, platforms=("linux64",), numeric_mi
         (staging / RECORD).write_text(json.dumps(record, indent=1))
         out_dir = Path(out_dir)
         out_dir.mkdir(parents=True, exist_ok=True)
-        target = out_dir / f"{mid}.fmu"
+        target = out_dir / f"{model_id}.fmu"
         _zip(staging, target)
     return target

@@ -73,10 +73,10 @@ def check_runnable(path, kind):
         provided = [lab for t, lab in _INTERFACES.values() if root.find(t) is not None]
         raise UnsupportedFmuError(f"{where}: no {label} interface (kind = '{kind}'); the FMU provides "
                                   f"{', '.join(provided) or 'neither interface'}")
-    mid = element.get("modelIdentifier", "")
-    binary = f"binaries/{PLATFORM}/{mid}.so"
+    model_id = element.get("modelIdentifier", "")
+    binary = f"binaries/{PLATFORM}/{model_id}.so"
     if binary not in names:
         found = sorted({n.split("/")[1] for n in names if n.startswith("binaries/") and n.count("/") >= 2})
         raise UnsupportedFmuError(f"{where}: no {PLATFORM} binary ({binary} is missing; binaries for: "
                                   f"{', '.join(found) or 'none'})")
-    return mid
+    return model_id

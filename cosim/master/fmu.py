@@ -33,7 +33,7 @@ class Slave:
     kind = "cs"
 
     def __init__(self, name, path, fmu_class, tolerance=None):
-        mid = check_runnable(path, self.kind)
+        model_id = check_runnable(path, self.kind)
         self.name, self.path = name, Path(path)
         self.md = read_model_description(str(path))
         self.variables = {v.name: v for v in self.md.modelVariables}
@@ -42,7 +42,7 @@ class Slave:
         try:
             with zipfile.ZipFile(path) as zf:
                 zf.extractall(self._dir)
-            self.fmu = fmu_class(guid=self.md.guid, unzipDirectory=self._dir, modelIdentifier=mid,
+            self.fmu = fmu_class(guid=self.md.guid, unzipDirectory=self._dir, modelIdentifier=model_id,
                                  instanceName=name)
         except BaseException as exc:  # not opened: nothing will close it, so its folder goes now
             os.chdir(cwd)  # fmpy leaves the binaries folder as the working directory when loading fails

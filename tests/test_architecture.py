@@ -140,6 +140,16 @@ def test_the_checker_finds_upward_local_and_relative_imports():
         "cosim.master.w line 1: imports cosim.compiler (sideways: master is in tier 'engines')"]
 
 
+def test_the_compiler_digest_covers_every_module_the_compiler_imports():
+    """A change of a module the compiler uses must rebuild the FMUs (cosim.compiler.provenance)."""
+    from cosim.compiler.provenance import COMPILER_USES
+
+    edges = graph(package_sources())
+    used = {t for m, found in edges.items() if group_of(m) == "compiler" for _, t in found if group_of(t) != "compiler"}
+    files = {"__init__.py" if t == "cosim" else t.split(".")[1] + ".py" for t in used}
+    assert files <= set(COMPILER_USES), sorted(files - set(COMPILER_USES))
+
+
 def test_architecture_doc_is_up_to_date():
     assert DOC.read_text() == render(graph(package_sources())), \
         "docs/architecture.md is stale: .venv/bin/python tests/test_architecture.py"

@@ -28,6 +28,10 @@ __all__ = ["RECORD", "compiler_digest", "library_digest", "flat_digest", "build_
 
 RECORD = "resources/cosim_build.json"
 COMPILER_DIR = Path(__file__).resolve().parent
+# the modules of cosim/ outside the compiler that the compiler imports (the rank that decides a
+# singular block, the literals written into C and XML, the version): a change rebuilds too;
+# tests/test_architecture.py checks that the list is complete
+COMPILER_USES = ("__init__.py", "errors.py", "generated_text.py", "numerics.py")
 
 
 def _files_digest(paths, root):
@@ -42,11 +46,13 @@ def _files_digest(paths, root):
 
 @functools.lru_cache(maxsize=1)
 def compiler_digest():
-    """Digest of the compiler's own sources and of the pymoca and CasADi versions (once per
-    process: the compiler does not change under a running program)."""
+    """Digest of the compiler's own sources, of the modules outside it that it uses
+    (``COMPILER_USES``) and of the pymoca and CasADi versions (once per process: the compiler
+    does not change under a running program)."""
     sources = [p for p in COMPILER_DIR.rglob("*") if p.is_file() and p.suffix in (".py", ".c", ".h")]
+    sources += [COMPILER_DIR.parent / name for name in COMPILER_USES]
     versions = "|".join(f"{name}={metadata.version(name)}" for name in ("pymoca", "casadi"))
-    return hashlib.sha256((versions + _files_digest(sources, COMPILER_DIR)).encode()).hexdigest()
+    return hashlib.sha256((versions + _files_digest(sources, COMPILER_DIR.parent)).encode()).hexdigest()
 
 
 def library_digest(roots):

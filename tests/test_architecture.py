@@ -150,6 +150,14 @@ def test_the_compiler_digest_covers_every_module_the_compiler_imports():
     assert files <= set(COMPILER_USES), sorted(files - set(COMPILER_USES))
 
 
+def test_no_hard_coded_temporary_folder():
+    """Scratch output goes to the results folder or a tempfile folder, never a fixed /tmp path."""
+    hits = [f"{m}" for m, (src, _) in package_sources().items()
+            for node in ast.walk(ast.parse(src))
+            if isinstance(node, ast.Constant) and isinstance(node.value, str) and node.value.startswith("/tmp")]
+    assert not hits
+
+
 def test_architecture_doc_is_up_to_date():
     assert DOC.read_text() == render(graph(package_sources())), \
         "docs/architecture.md is stale: .venv/bin/python tests/test_architecture.py"

@@ -206,6 +206,18 @@ def test_comparison_table_is_written_and_lists_every_case(ej2, capsys):
     assert "complete model: reduced feedforward (13)-(14), open loop" in capsys.readouterr().out
 
 
+def test_comparison_table_refuses_metrics_without_the_motion_error(tmp_path):
+    """A metrics.json of an older run (no max_tracking_error_motion) is an error naming the file."""
+    from cosim.errors import CosimError
+    from cosim.reports.elastic_joint import comparison_rows
+
+    folder = tmp_path / "ej2_tracking"
+    folder.mkdir()
+    (folder / "metrics.json").write_text(json.dumps({"max_tracking_error": 1e-5, "peak_torque": 1.0, "T_end": 1.5}))
+    with pytest.raises(CosimError, match=r"ej2_tracking/metrics.json: no max_tracking_error_motion"):
+        comparison_rows(tmp_path)
+
+
 def test_parameter_overrides_reach_every_model_term():
     """M of OneLink is a parameter, g an equation of m, d, g0: both must see the overrides."""
     arm = load_arm("FlexArms.ElasticJoint.OneLink", {"M": 0.8, "m": 2.0, "K": 150.0})

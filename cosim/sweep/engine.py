@@ -145,7 +145,7 @@ def _text(value):
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, float):
-        return "nan" if math.isnan(value) else format_exact(value)
+        return format_exact(value) if math.isfinite(value) else repr(value)  # nan, inf, -inf as CSV reads them
     return "" if value is None else str(value)
 
 

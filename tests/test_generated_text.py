@@ -2,7 +2,9 @@
 
 import pytest
 
-from cosim.generated_text import format_number, numeric_mismatches
+import numpy as np
+
+from cosim.generated_text import format_exact, format_number, numeric_mismatches
 
 
 @pytest.mark.parametrize("value, text", [(0.30380000000000007, "0.3038"), (3.0, "3.0"), (-0.0, "-0.0"),
@@ -36,3 +38,15 @@ def test_numbers_that_round_the_other_way_agree():
 def test_real_differences_are_found(written, expected, reason):
     problems = numeric_mismatches(written, expected)
     assert problems and problems[0].startswith(reason)
+
+
+def test_format_exact_reads_back_bit_for_bit():
+    """Lossless: every double, from subnormal to huge, reads back as itself (same machine)."""
+    rng = np.random.default_rng(7)
+    values = np.concatenate([rng.standard_normal(500) * 10.0 ** rng.integers(-300, 300, 500),
+                             [5e-324, 1.7976931348623157e308, -0.0, 0.1 + 0.2, 1e-5]])
+    assert all(float(format_exact(v)) == v and np.signbit(float(format_exact(v))) == np.signbit(v) for v in values)
+    assert format_exact(0.1 + 0.2) == "0.30000000000000004" and format_exact(3) == "3.0"
+    for bad in (float("inf"), float("nan")):
+        with pytest.raises(ValueError, match="no exact decimal literal"):
+            format_exact(bad)

@@ -118,9 +118,9 @@ def interp_like_fmusim(table_t, table_x, t):
 
 
 class MeReference:
-    """An ME instance driven from Python: the FMU's own right-hand side, integrated by scipy or by
-    explicit Euler, with the input as fmusim's ME loop applies it: ``u(t_k)`` at each output point
-    t_k, held until the next one (fmusim's CVode right-hand side sets time and states only)."""
+    """An ME instance driven from Python: the FMU's own right-hand side, integrated by scipy (the
+    input held between given break points) or by explicit Euler (fmusim's rule: the input at the
+    start of each step)."""
 
     def __init__(self, path, folder, input_name, u):
         from fmpy import extract, read_model_description

@@ -115,10 +115,19 @@ def _pd_inputs():
             "dtheta[1]": 1.7 * np.cos(2 * t - 0.1)}
 
 
+def _pd_closed_form(columns, start, times):
+    """tau = tau_d + Kp (theta_d - theta) + Kd (dtheta_d - dtheta), the inputs interpolated at ``times``."""
+    u = {n: np.array([interp_like_fmusim(columns["time"], columns[n], s) for s in times])
+         for n in columns if n != "time"}
+    return (u["tau_d[1]"] + start["Kp"] * (u["theta_d[1]"] - u["theta[1]"])
+            + start["Kd"] * (u["dtheta_d[1]"] - u["dtheta[1]"]))
+
+
 @pytest.mark.parametrize("interface,solver", [("cs", None), ("me", "cvode"), ("me", "euler")])
 def test_controller_gives_its_closed_form(library_fmus, tmp_path, interface, solver):
     fmu = library_fmus["FlexArms.Control.MotorPD"]
-    start = {v.name: float(v.start) for v in read_model_description(str(fmu)).modelVariables if v.name in ("Kp", "Kd")}
+    variables = read_model_description(str(fmu)).modelVariables
+    start = {v.name: float(v.start) for v in variables if v.name in ("Kp", "Kd")}
     columns = _pd_inputs()
     run = run_fmusim(fmu, tmp_path, interface, 1.0, 0.005, solver=solver, inputs=columns)
     assert run.problems() == []
@@ -126,19 +135,20 @@ def test_controller_gives_its_closed_form(library_fmus, tmp_path, interface, sol
     assert len(t) == 201
     # CS: the output after fmi2DoStep(t_k, h) is computed from the inputs set at t_k; ME: from those at t
     at = np.concatenate([[0.0], t[:-1]]) if interface == "cs" else t
-    u = {n: np.array([interp_like_fmusim(columns["time"], columns[n], s) for s in at]) for n in columns if n != "time"}
-    tau = u["tau_d[1]"] + start["Kp"] * (u["theta_d[1]"] - u["theta[1]"]) + start["Kd"] * (u["dtheta_d[1]"] - u["dtheta[1]"])
-    # between table rows (every other output point): the interpolated input, not a held one
-    assert np.ptp(np.diff(tau)) > 0.1
+    tau = _pd_closed_form(columns, start, at)
+    # half the output points fall between table rows, where the input is interpolated, not held
+    held = _pd_closed_form(columns, start, np.floor(at / 0.01 + 1e-9) * 0.01)
+    assert np.max(np.abs(run.data["tau[1]"] - held)) > 1e-3  # measured 0.29 N.m
+    # the generated C and numpy sum in other orders, on values up to 30 N.m: measured 3.2e-14 N.m
     np.testing.assert_allclose(run.data["tau[1]"], tau, rtol=1e-13, atol=1e-13)
 
 
 def test_a_refused_call_shows_in_fmusims_logs(library_fmus, tmp_path):
-    # the check above can fail: setting an output is refused in every state, with our log line
+    # the checks above can fail: a start value for an output is refused, and both logs say so
     run = run_fmusim(library_fmus["FlexArms.Control.MotorPD"], tmp_path, "cs", 1.0, 0.01,
                      start_values={"tau[1]": 5.0}, check=False)
     assert run.returncode != 0
-    assert [line for line in run.refused_calls()] == ["fmi2SetReal(vr={5}, nvr=1, value={5}) -> Error"]
+    assert run.refused_calls() == ["fmi2SetReal(vr={5}, nvr=1, value={5}) -> Error"]
     assert run.problems()[0] == ("[Error] instance1: fmi2SetReal: variable tau[1] (value reference 5) cannot be "
                                  "set in state 'instantiated'")
 
@@ -147,7 +157,8 @@ def test_fmu_state_saved_by_fmusim_resumes_the_run(library_fmus, tmp_path):
     fmu = library_fmus["FlexArms.ElasticJoint.OneLink"]
     t, tau = _sine_input(1.0)
     inputs = {"time": t, "tau": tau}
-    (tmp_path / "full").mkdir(), (tmp_path / "a").mkdir(), (tmp_path / "b").mkdir()
+    for sub in ("full", "a", "b"):
+        (tmp_path / sub).mkdir()
     full = run_fmusim(fmu, tmp_path / "full", "cs", 1.0, 0.001, tolerance=1e-8, inputs=inputs)
     first = run_fmusim(fmu, tmp_path / "a", "cs", 0.5, 0.001, tolerance=1e-8, inputs=inputs, check=False,
                        extra=["--final-fmu-state-file", str(tmp_path / "state.bin")])

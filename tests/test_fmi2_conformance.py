@@ -373,3 +373,27 @@ def test_rollback_after_a_failed_step(binaries):
     good("FreeFMUstate", C.byref(saved))
     inst.free()
     good.free()
+
+
+@pytest.mark.parametrize("kind", [ME, CS])
+def test_a_pointer_that_is_not_an_fmu_state_is_refused_not_used(binaries, kind):
+    """fmusim v0.0.39 passes the state itself to fmi2FreeFMUstate where the standard wants its
+    address; a pointer to foreign memory given as a state. Each is fmi2Error with a log line naming
+    the function (the FMU does not free or read it as a state), and the real state stays usable."""
+    b = Binary(binaries[MODELS[0]])
+    inst = drive(b, kind, "stepComplete" if kind == CS else "cont")
+    state = C.c_void_p()
+    assert inst("GetFMUstate", C.byref(state)) == OK
+    garbage = (C.c_char * 4096)(*([b"\x07"] * 4096))
+    calls = [("FreeFMUstate", (state,)), ("SetFMUstate", (garbage,)),
+             ("SerializedFMUstateSize", (garbage, C.byref(C.c_size_t()))),
+             ("FreeFMUstate", (C.byref(C.c_void_p(C.addressof(garbage))),))]
+    for function, args in calls:
+        n_log = len(inst.log)
+        assert inst(function, *args) == ERROR
+        assert any(s == ERROR and f"fmi2{function}" in m and "FMU state" in m for s, m in inst.log[n_log:])
+    other = drive(b, kind, "stepComplete" if kind == CS else "cont")
+    assert other("SetFMUstate", state) == OK  # the state survived the refused calls
+    assert other("FreeFMUstate", C.byref(state)) == OK and state.value is None
+    inst.free()
+    other.free()

@@ -3,7 +3,6 @@ there in v0.0.39), an importer written by others: CS against our master, ME agai
 against its Euler rule written out, the controller against its closed form; in every run fmusim
 makes no call that our state machine refuses and the FMU logs no warning or error."""
 
-import signal
 
 import numpy as np
 import pytest
@@ -163,11 +162,14 @@ def test_fmu_state_saved_by_fmusim_resumes_the_run(library_fmus, tmp_path):
     first = run_fmusim(fmu, tmp_path / "a", "cs", 0.5, 0.001, tolerance=1e-8, inputs=inputs, check=False,
                        extra=["--final-fmu-state-file", str(tmp_path / "state.bin")])
     state = tmp_path / "state.bin"
-    if first.returncode == -signal.SIGSEGV and state.is_file() and state.stat().st_size > 0:
+    refused = [p for p in first.problems() if "fmi2FreeFMUstate: given an FMU state where its address" in p]
+    if first.returncode != 0 and refused and state.is_file() and state.stat().st_size > 0:
         # fmusim v0.0.39 (FMIUtil.c) writes the file, then calls FMI2FreeFMUstate(S, FMUState), not
-        # (S, &FMUState): the FMU frees the state's first bytes as a pointer (as Reference-FMUs' own
-        # fmi2FreeFMUstate would); gdb: SIGSEGV in free() from fmi2FreeFMUstate from FMISaveFMUStateToFile
-        pytest.xfail("fmusim passes the FMU state, not its address, to fmi2FreeFMUstate (fmusim bug)")
+        # (S, &FMUState). Before our FMUs checked the pointer, they freed the state's first bytes as a
+        # pointer and fmusim died of SIGSEGV (gdb: free() from fmi2FreeFMUstate from
+        # FMISaveFMUStateToFile); now the call is fmi2Error with this log line and nothing is freed.
+        pytest.xfail("fmusim passes the FMU state, not its address, to fmi2FreeFMUstate (fmusim bug): "
+                     "refused with fmi2Error")
     assert first.returncode == 0 and first.problems() == []
     second = run_fmusim(fmu, tmp_path / "b", "cs", 1.0, 0.001, tolerance=1e-8, inputs=inputs,
                         extra=["--start-time", "0.5", "--initial-fmu-state-file", str(state)])

@@ -180,15 +180,14 @@ fmi2Status fmi2SetFMUstate(fmi2Component cc, fmi2FMUstate s) {
 fmi2Status fmi2FreeFMUstate(fmi2Component cc, fmi2FMUstate *s) {
     BEGIN(FreeFMUstate);
     PTR_NOT_NULL(FreeFMUstate, s);
-    free(*s);
-    *s = NULL;
-    return fmi2OK;
+    return state_free(c, s);
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component cc, fmi2FMUstate s, size_t *n) {
     BEGIN(SerializedFMUstateSize);
     PTR_NOT_NULL(SerializedFMUstateSize, s);
     PTR_NOT_NULL(SerializedFMUstateSize, n);
+    if (!state_valid(s)) return fail(c, "fmi2SerializedFMUstateSize: the pointer is not an FMU state of this FMU");
     *n = state_size();
     return fmi2OK;
 }
@@ -199,6 +198,7 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component cc, fmi2FMUstate s, fmi2Byte b[],
     PTR_NOT_NULL(SerializeFMUstate, b);
     if (n < state_size())
         return fail(c, "fmi2SerializeFMUstate: buffer of %zu bytes, the state needs %zu", n, state_size());
+    if (!state_valid(s)) return fail(c, "fmi2SerializeFMUstate: the pointer is not an FMU state of this FMU");
     state_serialize(s, b);
     return fmi2OK;
 }

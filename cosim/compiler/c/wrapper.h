@@ -105,6 +105,8 @@ int integrate(Inst *c, double t_end);
 /* fmu_state.c */
 fmi2Status state_get(Inst *c, fmi2FMUstate *s);
 fmi2Status state_set(Inst *c, fmi2FMUstate s);
+fmi2Status state_free(Inst *c, fmi2FMUstate *s);
+int state_valid(fmi2FMUstate s);
 size_t state_size(void);
 void state_serialize(fmi2FMUstate s, fmi2Byte *bytes);
 fmi2Status state_deserialize(Inst *c, const fmi2Byte *bytes, size_t n, fmi2FMUstate *s);

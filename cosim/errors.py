@@ -28,6 +28,7 @@ __all__ = [
     "AnalysisError",
     "ExchangeError",
     "InitializationWarning",
+    "UnitWarning",
     "SweepError",
 ]
 
@@ -188,6 +189,11 @@ class InitializationWarning(UserWarning):
     Modelica leaves such a start value free (a guess), so other tools may report the
     initialization as underdetermined; the embedded compiler uses it, and says so.
     """
+
+
+class UnitWarning(UserWarning):
+    """A unit string outside the Modelica 3.6 unit grammar: the FMU's UnitDefinitions give no BaseUnit
+    for it (the message names the unit and its variables)."""
 
 
 class SweepError(CosimError):

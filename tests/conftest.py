@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 from cosim.compiler import build, default_models
-from cosim.errors import InitializationWarning
+from cosim.errors import InitializationWarning, UnitWarning
 
 TESTS = Path(__file__).resolve().parent
 TEST_LIBRARY = TESTS / "modelica"
@@ -19,18 +19,27 @@ def library_fmus(tmp_path_factory):
     names = default_models()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", InitializationWarning)
+        warnings.simplefilter("always", UnitWarning)
         fmus = dict(zip(names, build(names, out_dir=out)))
     LIBRARY_WARNINGS.extend(str(w.message) for w in caught if issubclass(w.category, InitializationWarning))
+    UNIT_WARNINGS.extend(str(w.message) for w in caught if issubclass(w.category, UnitWarning))
     return fmus
 
 
 LIBRARY_WARNINGS = []  # InitializationWarning messages of the library build (library_fmus)
+UNIT_WARNINGS = []  # UnitWarning messages of the same build (a unit without BaseUnit)
 
 
 @pytest.fixture(scope="session")
 def library_warnings(library_fmus):
     """The InitializationWarning messages that building the library gave."""
     return list(LIBRARY_WARNINGS)
+
+
+@pytest.fixture(scope="session")
+def library_unit_warnings(library_fmus):
+    """The UnitWarning messages that building the library gave."""
+    return list(UNIT_WARNINGS)
 
 
 @pytest.fixture(scope="session")

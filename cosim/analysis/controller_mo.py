@@ -18,7 +18,9 @@ from pathlib import Path
 
 import casadi as ca
 
+from cosim.analysis.law_units import dimension, instruction_dimensions, unit_string
 from cosim.analysis.linearizing import CASE_STUDY, control_law, linearize
+from cosim.errors import AnalysisError
 from cosim.generated_text import format_number
 
 __all__ = ["CONTROLLER_PATH", "CLASS_NAME", "controller_source", "write_controller"]
@@ -61,9 +63,10 @@ def _equations(fun, inputs, outputs):
     """Modelica equations t_k = ... and the output assignments, from the SX instructions.
 
     A result read once is inlined in its reader; results read more often get a variable t[k].
+    Returns the equations and, for t[1], t[2], ..., the index of the instruction each one holds.
     """
     uses = _use_counts(fun)
-    slot, eqs, count = {}, [], 0
+    slot, eqs, count, t_instructions = {}, [], 0, []
     for k in range(fun.n_instructions()):
         op, i_in, i_out = fun.instruction_id(k), fun.instruction_input(k), fun.instruction_output(k)
         if op == ca.OP_INPUT:
@@ -84,9 +87,10 @@ def _equations(fun, inputs, outputs):
             slot[i_out[0]] = expr
         else:
             count += 1
+            t_instructions.append(k)
             eqs.append(f"  t[{count}] = {expr};")
             slot[i_out[0]] = f"t[{count}]"
-    return eqs, count
+    return eqs, t_instructions
 
 
 def _parameter_lines():
@@ -96,7 +100,7 @@ def _parameter_lines():
     flat = flatten_class(parse_library(), CASE_STUDY)
     lines = [f'  parameter Real {v.name}{f"(unit = {chr(34)}{v.unit}{chr(34)})" if v.unit else ""} = {float(v.start)!r} '
              f'"{v.description or v.name} (plant model value)";' for v in flat.parameters]
-    return [v.name for v in flat.parameters], lines
+    return [v.name for v in flat.parameters], [v.unit for v in flat.parameters], lines
 
 
 HEADER = '''within FlexArms.Control;
@@ -108,7 +112,7 @@ block HybridPlanarLinearizing "Dynamic linearizing and decoupling controller of 
   parameter Real k1(unit = "s-3") = 4*pole^3 "gain on the 1st derivative error";
   parameter Real k0(unit = "s-4") = pole^4 "gain on the position error";
   parameter Real h_hold(unit = "s") = 0 "hold-aware evaluation: half the communication step (0: the continuous law)";
-  parameter Real detQ_min = 1e-3 "the controller reports a singular point when |det Q| < detQ_min";
+  parameter Real detQ_min(unit = "{det_q}") = 1e-3 "the controller reports a singular point when |det Q| < detQ_min";
   input Real q[3](each unit = "rad") "plant state: q1 link 1, q2 motor 2, q3 link 2";
   input Real dq[3](each unit = "rad/s") "plant state: velocities";
   input Real y_d[2](each unit = "rad") "desired outputs (q1, q3), at t + h_hold";
@@ -117,12 +121,12 @@ block HybridPlanarLinearizing "Dynamic linearizing and decoupling controller of 
   input Real d3y_d[2](each unit = "rad/s3") "3rd derivative of y_d";
   input Real d4y_d[2](each unit = "rad/s4") "4th derivative of y_d (feedforward of v)";
   output Real tau[2](each unit = "N.m") "motor torques";
-  output Real det_Q "det Q(x) (beta = Q^-1)";
+  output Real det_Q(unit = "{det_q}") "det Q(x) (beta = Q^-1)";
   output Real e[2](each unit = "rad") "y_d - y (y_d as input, at t + h_hold)";
-  Real z[2](each start = 0, each fixed = true) "dynamic extension: z1 = w1, z2 = z1'";
+  Real z[2](unit = {{"{z1}", "{z2}"}}, each start = 0, each fixed = true) "dynamic extension: z1 = w1, z2 = z1'";
   Real tau_raw[2](each unit = "N.m") "torques of the control law";
-  Real dz2 "z2' = wbar1";
-  Real t[{count}] "intermediate values of the generated law";
+  Real dz2(unit = "{dz2}") "z2' = wbar1";
+  Real t[{count}](unit = {{{t_units}}}) "intermediate values of the generated law (units in kg, m, s; rad = 1)";
 equation
   assert(det_Q*det_Q >= detQ_min*detQ_min, "singular point of the linearizing control law: |det Q(x)| < detQ_min");
   tau = tau_raw;
@@ -177,15 +181,35 @@ def controller_source():
     """The Modelica text of the controller block (deterministic)."""
     lin = linearize()
     law = control_law(lin)
-    names, param_lines = _parameter_lines()
+    names, units, param_lines = _parameter_lines()
     out = ca.cse(_hold_aware(lin, law))
     fun = ca.Function("law", [law["x"], law["z"], law["p"], law["ref"], law["k"], H_HOLD],
                       [out[0:2], out[2], out[3], out[4:6]])
     inputs = _input_names(names)
     inputs = [inputs[0] + inputs[1]] + inputs[2:]
     outputs = [["tau_raw[1]", "tau_raw[2]"], ["dz2"], ["det_Q"], ["e[1]", "e[2]"]]
-    eqs, count = _equations(fun, inputs, outputs)
-    return HEADER.format(parameters="\n".join(param_lines), count=count) + "\n".join(eqs) + "\n" + FOOTER
+    eqs, t_instructions = _equations(fun, inputs, outputs)
+    units = _units(fun, units, t_instructions)
+    return HEADER.format(parameters="\n".join(param_lines), count=len(t_instructions), **units) + "\n".join(eqs) + "\n" + FOOTER
+
+
+def _units(fun, param_units, t_instructions):
+    """Units of z, dz2, det_Q and every t[k], by dimensional analysis of the law (which also checks
+    that it only adds like quantities and that tau comes out in N.m)."""
+    x = ["rad"] * 3 + ["rad/s"] * 3
+    ref = [["rad", "rad/s", "rad/s2", "rad/s3", "rad/s4"][j // 2] for j in range(10)]
+    specs = [x, [("U", 0), ("U", 1)], param_units, ref, ["s-4", "s-3", "s-2", "s-1"], ["s"]]
+    results, outs, z1 = instruction_dimensions(fun, specs)
+    expected = {(0, 0): dimension("N.m"), (0, 1): dimension("N.m"), (3, 0): dimension("1"), (3, 1): dimension("1"),
+                (1, 0): tuple(a - b for a, b in zip(z1, dimension("s2")))}
+    for key, dims in expected.items():
+        if outs[key] != dims:
+            raise AnalysisError(f"output {key} of the control law in {unit_string(outs[key])}, not {unit_string(dims)}")
+    t_units = [f'"{unit_string(results[k])}"' for k in t_instructions]
+    rows = [", ".join(t_units[i:i + 10]) for i in range(0, len(t_units), 10)]
+    return {"det_q": unit_string(outs[(2, 0)]), "z1": unit_string(z1),
+            "z2": unit_string(tuple(a - b for a, b in zip(z1, dimension("s")))),
+            "dz2": unit_string(outs[(1, 0)]), "t_units": ",\n    ".join(rows)}
 
 
 def write_controller(path=CONTROLLER_PATH):

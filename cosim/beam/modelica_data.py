@@ -81,15 +81,37 @@ def _strain_vectors(arm, beam):
     return base, mid_span
 
 
+def _strings(values):
+    return "{" + ", ".join(f'"{v}"' for v in values) + "}"
+
+
+def _units(n):
+    """Per-element units of the assumed-mode arrays: rigid angle first, then n modal amplitudes.
+
+    A modal amplitude of mass-normalised modes is in m.kg(1/2), which neither Modelica 3.6 nor FMI 2.0
+    can write (integer exponents only): those elements get no unit (""); the modal block of M, D, K
+    is in 1, 1/s, 1/s2.
+    """
+    def matrix(corner, modal):
+        rows = [[corner] + [""] * n] + [[""] + [modal] * n for _ in range(n)]
+        return "{" + ", ".join(_strings(row) for row in rows) + "}"
+    units = {"q": ["rad"], "dq": ["rad/s"], "q_start": ["rad"], "B": ["1"], "C_joint": ["1"], "C_tip": ["1"],
+             "C_strain_base": ["1/rad"], "C_strain_mid": ["1/rad"]}
+    units = {name: _strings(first + [""] * n) for name, first in units.items()}
+    units.update(M=matrix("kg.m2", "1"), D=matrix("N.m.s/rad", "1/s"), K=matrix("N.m/rad", "1/s2"))
+    return units
+
+
 def _assumed_arguments(arm, beam, params):
-    args = [f"n = {params['n']}", f"M = {_matrix(params['M'])}", f"D = {_matrix(params['D'])}",
-            f"K = {_matrix(params['K'])}", f"B = {_vector(params['B'])}",
-            f"C_joint = {_vector(params['C_joint'])}", f"C_tip = {_vector(params['C_tip'])}",
-            f"l = {_num(params['l'])}"]
+    values = {"M": _matrix(params["M"]), "D": _matrix(params["D"]), "K": _matrix(params["K"]),
+              "B": _vector(params["B"]), "C_joint": _vector(params["C_joint"]), "C_tip": _vector(params["C_tip"])}
     if arm.extra.get("strain"):
         base, mid_span = _strain_vectors(arm, beam)
-        args += [f"C_strain_base = {_vector(base)}", f"C_strain_mid = {_vector(mid_span)}"]
-    return args
+        values.update(C_strain_base=_vector(base), C_strain_mid=_vector(mid_span))
+    units = _units(params["n"])
+    args = [f"n = {params['n']}", f"l = {_num(params['l'])}"]
+    args += [f"{name}(unit = {units[name]}) = {value}" for name, value in values.items()]
+    return args + [f"{name}(unit = {units[name]})" for name in ("q", "dq", "q_start")]
 
 
 def _frequency_text(arm, params):

@@ -25,6 +25,7 @@ from pymoca.tree import ModelicaError, flatten
 from cosim.compiler.flatmodel import FlatModel, Variable
 from cosim.compiler.diagnostics import undeclared_name_error, unknown_function_error
 from cosim.compiler.library import find_class, function_names, source_places
+from cosim.compiler.units import derivative_unit
 from cosim.errors import InitializationWarning, UnknownClassError, UnsupportedConstructError
 
 __all__ = ["flatten_class"]
@@ -160,7 +161,8 @@ def _lift_asserts(flat_cls, class_name):
                 f"{class_name}: unsupported construct: assert needs exactly a condition and a literal message")
         name = f"{ASSERT_PREFIX}{len(messages) + 1}"
         flat_cls.symbols[name] = ast.Symbol(name=name, type=ast.ComponentRef(name="Real"),
-                                            comment=f"assert: {msg.value}", order=len(flat_cls.symbols))
+                                            comment=f"assert: {msg.value}", order=len(flat_cls.symbols),
+                                            unit=ast.Primary(value="1"))
         kept.append(ast.Equation(left=ast.ComponentRef(name=name), right=ast.IfExpression(
             conditions=[args[0]], expressions=[ast.Primary(value=1.0), ast.Primary(value=0.0)])))
         messages.append(msg.value)
@@ -420,14 +422,11 @@ def _resolve_dependent(values, sx):
     raise UnsupportedConstructError("parameter bindings form a cycle")
 
 
-_TIME_DERIVATIVE_UNIT = {"rad": "rad/s", "rad/s": "rad/s2", "m": "m/s", "m/s": "m/s2", "1": "1/s"}
-
-
 def _fix_derivative_units(flat):
     for state, der in zip(flat.states, flat.derivatives):
         der.description = f"time derivative of {state.name}"
         if state.unit:
-            der.unit = _TIME_DERIVATIVE_UNIT.get(state.unit, f"{state.unit}/s")
+            der.unit = derivative_unit(state.unit)
 
 
 def _modification_args(modification):

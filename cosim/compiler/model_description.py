@@ -2,11 +2,14 @@
 
 import datetime
 import math
+import warnings
 import xml.etree.ElementTree as ET
 
 import casadi as ca
 
 from cosim import __version__
+from cosim.compiler.units import UnitSyntaxError, base_unit
+from cosim.errors import UnitWarning
 from cosim.generated_text import format_exact
 
 __all__ = ["model_description_xml", "DISPLAY_UNITS", "CAPABILITIES", "ME_CAPABILITIES", "CS_CAPABILITIES"]
@@ -76,11 +79,28 @@ def _type_element(var, initial):
     return elem
 
 
+def _base_unit(unit, variables):
+    """The BaseUnit element of a unit (SI exponents, factor); None, with a UnitWarning, when unparsable."""
+    try:
+        exponents, factor = base_unit(unit)
+    except UnitSyntaxError as exc:
+        names = ", ".join(v.name for v in variables if v.unit == unit)
+        warnings.warn(f"{exc}; no BaseUnit for it (variables {names})", UnitWarning, stacklevel=4)
+        return None
+    attrs = {key: str(value) for key, value in exponents.items()}
+    if factor != 1.0:
+        attrs["factor"] = format_exact(factor)
+    return ET.Element("BaseUnit", attrs)
+
+
 def _unit_definitions(variables):
     units = sorted({v.unit for v in variables if v.unit})
     root = ET.Element("UnitDefinitions")
     for unit in units:
         u = ET.SubElement(root, "Unit", name=unit)
+        base = _base_unit(unit, variables)
+        if base is not None:
+            u.append(base)
         if unit in DISPLAY_UNITS:
             name, factor = DISPLAY_UNITS[unit]
             ET.SubElement(u, "DisplayUnit", name=name, factor=format_exact(factor))

@@ -1,6 +1,10 @@
 within FlexArms.Control;
 block FullStateFeedbackTwoMode "Full-state feedback of a one-link arm with two assumed modes: x = (q_r, q_f1, q_f2, q_r', q_f1', q_f2')"
-  extends FlexArms.Control.FullStateFeedback(n = 6);
+  extends FlexArms.Control.FullStateFeedback(
+    n = 6,
+    Kx(unit = {"N.m/rad", "", "", "N.m.s/rad", "", ""}),
+    x_d(unit = {"rad", "", "", "rad/s", "", ""}),
+    x(unit = {"rad", "", "", "rad/s", "", ""}));
   annotation(
     experiment(StopTime=1, Interval=0.001),
     Documentation(info="<html>

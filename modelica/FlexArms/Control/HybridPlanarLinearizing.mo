@@ -15,7 +15,7 @@ block HybridPlanarLinearizing "Dynamic linearizing and decoupling controller of 
   parameter Real k1(unit = "s-3") = 4*pole^3 "gain on the 1st derivative error";
   parameter Real k0(unit = "s-4") = pole^4 "gain on the position error";
   parameter Real h_hold(unit = "s") = 0 "hold-aware evaluation: half the communication step (0: the continuous law)";
-  parameter Real detQ_min = 1e-3 "the controller reports a singular point when |det Q| < detQ_min";
+  parameter Real detQ_min(unit = "kg-2.m-4.s-2") = 1e-3 "the controller reports a singular point when |det Q| < detQ_min";
   input Real q[3](each unit = "rad") "plant state: q1 link 1, q2 motor 2, q3 link 2";
   input Real dq[3](each unit = "rad/s") "plant state: velocities";
   input Real y_d[2](each unit = "rad") "desired outputs (q1, q3), at t + h_hold";
@@ -24,12 +24,81 @@ block HybridPlanarLinearizing "Dynamic linearizing and decoupling controller of 
   input Real d3y_d[2](each unit = "rad/s3") "3rd derivative of y_d";
   input Real d4y_d[2](each unit = "rad/s4") "4th derivative of y_d (feedforward of v)";
   output Real tau[2](each unit = "N.m") "motor torques";
-  output Real det_Q "det Q(x) (beta = Q^-1)";
+  output Real det_Q(unit = "kg-2.m-4.s-2") "det Q(x) (beta = Q^-1)";
   output Real e[2](each unit = "rad") "y_d - y (y_d as input, at t + h_hold)";
-  Real z[2](each start = 0, each fixed = true) "dynamic extension: z1 = w1, z2 = z1'";
+  Real z[2](unit = {"1/s2", "1/s3"}, each start = 0, each fixed = true) "dynamic extension: z1 = w1, z2 = z1'";
   Real tau_raw[2](each unit = "N.m") "torques of the control law";
-  Real dz2 "z2' = wbar1";
-  Real t[691] "intermediate values of the generated law";
+  Real dz2(unit = "1/s4") "z2' = wbar1";
+  Real t[691](unit = {"m2", "kg.m2", "kg2.m4", "m2", "kg.m2", "kg.m2", "kg.m2", "1", "1", "kg.m2",
+    "kg.m2", "kg2.m4", "kg3.m6", "kg3.m6", "kg-1.m-2", "kg.m2/s2", "1", "kg.m2/s2", "1", "kg.m2",
+    "1", "kg.m2", "kg.m2", "kg2.m4", "kg3.m6", "kg-1.m-2", "1", "kg.m2/s2", "1", "kg.m2",
+    "1/s", "1/s2", "kg.m2/s2", "1/s2", "kg-1.m-2", "1/s2", "kg.m2/s2", "1/s2", "1/s2", "kg.m2/s2",
+    "kg-1.m-2", "1", "kg2.m4", "kg-1.m-2", "kg-1.m-2", "1/s2", "1/s2", "kg-2.m-4.s-2", "kg-4.m-8", "kg.m2/s2",
+    "kg-4.m-8", "kg.m2/s2", "kg2.m4/s2", "kg.m2/s2", "kg-4.m-8", "kg-4.m-8", "kg.m2/s2", "kg-2.m-4.s-2", "1/s2", "kg-1.m-2.s-2",
+    "kg-2.m-4.s-2", "1/s2", "kg-2.m-4.s-2", "kg-2.m-4.s-2", "1/s2", "1/s", "1/s", "kg.m2/s", "kg-1.m-2.s-1", "kg2.m4/s",
+    "kg.m2/s", "kg2.m4/s", "kg3.m6/s", "kg-1.m-2.s-1", "kg-1.m-2.s-1", "kg-1.m-2.s-1", "kg-1.m-2.s-1", "kg-1.m-2.s-1", "1/s", "1/s2",
+    "kg-1.m-2.s-2", "1/s", "1/s", "kg.m2/s", "kg-1.m-2.s-1", "kg-1.m-2.s-1", "kg-1.m-2.s-1", "1/s", "kg-1.m-2.s-1", "1/s",
+    "1/s2", "kg-1.m-2.s-2", "1/s2", "kg-1.m-2", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "kg-2.m-4.s-2", "kg.m2", "kg.m2.s2", "kg.m2",
+    "1", "1", "1", "1", "1", "1/s2", "kg.m2", "1/s", "1/s", "kg-1.m-2.s-1",
+    "1/s3", "1/s3", "1/s3", "1/s3", "1/s", "kg.m2/s3", "kg-2.m-4.s-3", "kg-5.m-10.s-2", "kg-2.m-4.s-3", "kg.m2/s3",
+    "kg.m2/s3", "kg-4.m-8.s-1", "kg-7.m-14", "kg-4.m-8.s-1", "kg.m2/s3", "kg-4.m-8.s-1", "kg-7.m-14", "kg-4.m-8.s-1", "1/s2", "1/s2",
+    "1/s2", "1/s3", "kg.m2/s3", "kg.m2/s3", "kg.m2/s3", "kg2.m4/s3", "kg3.m6/s2", "kg2.m4/s3", "kg.m2/s3", "kg-4.m-8.s-1",
+    "kg-7.m-14", "kg-4.m-8.s-1", "kg-4.m-8.s-1", "kg-7.m-14", "kg-4.m-8.s-1", "kg.m2/s3", "kg-2.m-4.s-3", "1/s3", "kg-1.m-2.s-3", "kg-2.m-4.s-3",
+    "kg-5.m-10.s-2", "kg-2.m-4.s-3", "1/s3", "kg-2.m-4.s-3", "kg-5.m-10.s-2", "kg-2.m-4.s-3", "kg-2.m-4.s-3", "kg-5.m-10.s-2", "kg-2.m-4.s-3", "1/s3",
+    "1/s2", "kg.m2/s2", "kg-1.m-2.s-2", "kg-4.m-8.s-1", "kg-1.m-2.s-2", "kg2.m4/s2", "kg.m2/s2", "kg2.m4/s2", "kg3.m6/s2", "kg-1.m-2.s-2",
+    "kg-1.m-2.s-2", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "1/s", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "1/s2", "1/s2",
+    "1/s3", "kg-1.m-2.s-3", "1/s2", "1/s2", "kg.m2/s2", "kg-1.m-2.s-2", "kg-4.m-8.s-1", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "kg-1.m-2.s-2",
+    "kg-1.m-2.s-2", "kg-1.m-2.s-2", "1/s2", "kg.m2/s", "1/s2", "kg-1.m-2.s-2", "1/s2", "1/s3", "kg-1.m-2.s-3", "1/s3",
+    "kg-1.m-2.s-1", "kg-4.m-8", "kg-1.m-2.s-1", "kg-1.m-2.s-3", "kg.m2/s", "kg3.m6.s2", "kg-1.m-2.s-3", "kg-2.m-4.s-3", "kg.m2/s", "kg.m2/s",
+    "kg3.m6.s2", "kg.m2/s", "1/s", "1/s3", "1/s2", "kg-1.m-2.s-2", "1/s4", "1/s4", "1/s4", "1/s2",
+    "1/s2", "kg.m2/s4", "kg.m2/s4", "kg-4.m-8.s-2", "kg.m2/s4", "kg-4.m-8.s-2", "1/s3", "1/s", "1/s3", "kg.m2/s4",
+    "kg.m2/s4", "kg-4.m-8.s-2", "kg-4.m-8.s-2", "kg.m2/s4", "kg-2.m-4.s-4", "kg-1.m-2.s-4", "1/s3", "kg.m2/s3", "kg.m2/s3", "kg2.m4/s3",
+    "kg2.m4/s3", "kg3.m6/s3", "kg-1.m-2.s-3", "kg-1.m-2.s-3", "kg-1.m-2.s-3", "kg-1.m-2.s-3", "1/s3", "kg-1.m-2.s-4", "kg-1.m-2.s-4", "1/s4",
+    "kg-1.m-2.s-4", "kg-1.m-2.s-4", "kg-2.m-4.s-4", "kg.m2/s2", "kg.m2/s2", "1/s4", "1", "1/s4", "kg.m2/s2", "1/s2",
+    "kg.m2/s2", "1/s", "1/s", "1/s", "1/s2", "kg.m2/s2", "1/s2", "kg-1.m-2", "1/s2", "kg.m2/s2",
+    "1/s2", "1/s2", "kg.m2/s2", "kg-1.m-2", "1", "kg-1.m-2", "kg-1.m-2", "1/s2", "1/s2", "kg-2.m-4.s-2",
+    "kg-4.m-8", "kg.m2/s2", "kg-4.m-8", "kg.m2/s2", "kg2.m4/s2", "kg.m2/s2", "kg-4.m-8", "kg-4.m-8", "kg.m2/s2", "kg-2.m-4.s-2",
+    "1/s2", "kg-1.m-2.s-2", "kg-2.m-4.s-2", "1/s2", "kg-2.m-4.s-2", "kg-2.m-4.s-2", "1/s2", "1/s", "1/s", "kg.m2/s",
+    "kg-1.m-2.s-1", "kg2.m4/s", "kg.m2/s", "kg2.m4/s", "kg3.m6/s", "kg-1.m-2.s-1", "kg-1.m-2.s-1", "kg-1.m-2.s-1", "kg-1.m-2.s-1", "kg-1.m-2.s-1",
+    "1/s", "1/s2", "kg-1.m-2.s-2", "1/s", "1/s", "kg.m2/s", "kg-1.m-2.s-1", "kg-1.m-2.s-1", "kg-1.m-2.s-1", "1/s",
+    "kg-1.m-2.s-1", "1/s", "1/s2", "kg-1.m-2.s-2", "1/s2", "kg-1.m-2", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "kg-2.m-4.s-2", "kg.m2",
+    "1/s2", "kg.m2.s2", "kg.m2", "1", "1", "1", "1", "1/s4", "1/s2", "kg.m2",
+    "1/s", "1/s", "kg-1.m-2.s-1", "1/s3", "1/s3", "kg-1.m-2.s-3", "1/s3", "1/s3", "1/s3", "1/s3",
+    "kg.m2/s3", "1/s", "kg.m2/s3", "kg.m2/s3", "kg-2.m-4.s-3", "kg-5.m-10.s-2", "kg-2.m-4.s-3", "kg-2.m-4.s-3", "kg.m2/s3", "kg.m2/s3",
+    "kg-4.m-8.s-1", "kg-7.m-14", "kg-4.m-8.s-1", "kg-3.m-6.s-3", "kg.m2/s3", "kg.m2/s3", "kg-4.m-8.s-1", "kg-7.m-14", "kg-4.m-8.s-1", "kg-3.m-6.s-3",
+    "1/s3", "kg.m2/s3", "1/s2", "1/s2", "1/s2", "1/s3", "kg.m2/s3", "1/s3", "1/s3", "kg.m2/s3",
+    "kg.m2/s3", "kg.m2/s3", "kg2.m4/s3", "kg3.m6/s2", "kg2.m4/s3", "kg2.m4/s3", "kg.m2/s3", "kg.m2/s3", "kg.m2/s3", "kg-3.m-6.s-3",
+    "kg-4.m-8.s-1", "kg-7.m-14", "kg-4.m-8.s-1", "kg-3.m-6.s-3", "kg-4.m-8.s-1", "kg-7.m-14", "kg-4.m-8.s-1", "kg-3.m-6.s-3", "kg.m2/s3", "kg-3.m-6.s-3",
+    "kg-2.m-4.s-3", "1/s3", "1/s3", "kg-1.m-2.s-3", "kg-1.m-2.s-3", "kg-2.m-4.s-3", "kg-5.m-10.s-2", "kg-2.m-4.s-3", "kg-2.m-4.s-3", "1/s3",
+    "1/s3", "kg-2.m-4.s-3", "kg-5.m-10.s-2", "kg-2.m-4.s-3", "kg-1.m-2.s-3", "kg-2.m-4.s-3", "kg-5.m-10.s-2", "kg-2.m-4.s-3", "kg-2.m-4.s-3", "1/s3",
+    "1/s2", "1/s2", "1/s2", "kg.m2/s2", "kg-1.m-2.s-2", "kg-4.m-8.s-1", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "kg2.m4/s2", "kg2.m4/s2",
+    "kg.m2/s2", "kg2.m4/s2", "kg3.m6/s2", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "kg-2.m-4.s-2",
+    "kg-1.m-2.s-2", "1/s", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "1/s2", "1/s2", "1/s3", "kg-1.m-2.s-3",
+    "kg-1.m-2.s-3", "1/s2", "1/s2", "1/s2", "1/s2", "kg.m2/s2", "1/s2", "kg-1.m-2.s-2", "kg-4.m-8.s-1", "kg-1.m-2.s-2",
+    "kg-1.m-2.s-2", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "1/s2", "kg.m2/s", "1/s2",
+    "1/s2", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "1/s2", "1/s3", "kg-1.m-2.s-3", "kg-1.m-2.s-3", "1/s3", "kg-1.m-2.s-1", "kg-4.m-8",
+    "kg-1.m-2.s-1", "kg-1.m-2.s-3", "kg-1.m-2.s-3", "kg.m2/s", "kg3.m6.s2", "kg-2.m-4.s-3", "kg-1.m-2.s-3", "kg-1.m-2.s-3", "kg-2.m-4.s-3", "kg-2.m-4.s-3",
+    "kg.m2/s", "1/s", "kg.m2/s", "kg3.m6.s2", "kg.m2/s", "1/s", "1/s", "1/s3", "1/s3", "1/s2",
+    "1/s2", "1/s2", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "1/s4", "1/s4", "kg-1.m-2.s-2", "1/s4", "1/s2", "1",
+    "1/s2", "kg.m2/s4", "kg-5.m-10.s-3", "kg.m2/s4", "kg.m2/s4", "kg.m2/s4", "kg-3.m-6.s-4", "kg-3.m-6.s-4", "kg-4.m-8.s-2", "kg-4.m-8.s-2",
+    "kg-4.m-8.s-2", "kg.m2/s4", "kg-4.m-8.s-2", "kg-4.m-8.s-2", "kg-4.m-8.s-2", "1/s4", "1/s4", "1/s3", "1/s3", "1/s3",
+    "1/s3", "1/s3", "1/s", "1/s", "1/s", "1/s3", "kg.m2/s4", "kg.m2/s4", "kg3.m6/s3", "kg-4.m-8.s-2",
+    "kg-4.m-8.s-2", "kg-4.m-8.s-2", "kg-3.m-6.s-4", "kg-3.m-6.s-4", "kg-4.m-8.s-2", "kg-4.m-8.s-2", "kg-4.m-8.s-2", "kg.m2/s4", "kg-2.m-4.s-4", "kg-1.m-2.s-4",
+    "kg-5.m-10.s-3", "kg-2.m-4.s-4", "kg-2.m-4.s-4", "kg-5.m-10.s-3", "1/s3", "kg.m2/s3", "kg.m2/s3", "kg2.m4/s3", "kg2.m4/s3", "kg3.m6/s3",
+    "kg-4.m-8.s-2", "kg-1.m-2.s-3", "kg-1.m-2.s-3", "kg-1.m-2.s-3", "1/s2", "kg-1.m-2.s-3", "1/s3", "kg-1.m-2.s-4", "kg-4.m-8.s-2", "kg.m2/s2",
+    "kg-1.m-2.s-4", "kg-1.m-2.s-4", "1/s4", "kg-1.m-2.s-4", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "kg-1.m-2.s-4", "kg5.m10.s4", "kg-1.m-2.s-4", "kg-1.m-2.s-4",
+    "kg-1.m-2.s-4", "kg-2.m-4.s-4", "kg.m2/s2", "kg5.m10.s4", "kg.m2/s2", "1/s4", "1/s2", "1/s3", "1/s3", "kg.m2/s3",
+    "kg-2.m-4.s-3", "kg-2.m-4.s-3", "kg.m2/s3", "1/s2", "1/s2", "1/s3", "kg.m2/s3", "kg.m2/s3", "kg.m2/s3", "kg2.m4/s3",
+    "kg2.m4/s3", "kg.m2/s3", "kg.m2/s3", "kg-2.m-4.s-3", "1/s3", "kg-1.m-2.s-3", "kg-2.m-4.s-3", "kg-2.m-4.s-3", "1/s3", "kg-2.m-4.s-3",
+    "kg-2.m-4.s-3", "1/s3", "1/s2", "kg.m2/s2", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "kg2.m4/s2", "kg.m2/s2", "kg2.m4/s2", "kg3.m6/s2",
+    "kg-1.m-2.s-2", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "1/s2", "1/s2", "1/s3",
+    "kg-1.m-2.s-3", "1/s2", "1/s2", "kg.m2/s2", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "kg-1.m-2.s-2", "1/s2",
+    "1/s2", "kg-1.m-2.s-2", "1/s2", "1/s3", "kg-1.m-2.s-3", "kg-1.m-2.s-3", "kg.m2/s", "kg-1.m-2.s-3", "kg-2.m-4.s-3", "kg.m2/s",
+    "kg.m2/s", "kg.m2/s", "1/s", "1/s3", "1/s2", "kg-1.m-2.s-2", "1/s4", "1/s4", "1/s4", "1/s2",
+    "kg.m2/s4", "kg.m2/s4", "kg-4.m-8.s-2", "kg.m2/s4", "kg-4.m-8.s-2", "1/s3", "1/s3", "kg.m2/s4", "kg.m2/s4", "kg-4.m-8.s-2",
+    "kg-4.m-8.s-2", "kg.m2/s4", "kg-2.m-4.s-4", "kg-1.m-2.s-4", "1/s3", "kg.m2/s3", "kg.m2/s3", "kg2.m4/s3", "kg2.m4/s3", "kg3.m6/s3",
+    "kg-1.m-2.s-3", "kg-1.m-2.s-3", "kg-1.m-2.s-3", "kg-1.m-2.s-3", "1/s3", "kg-1.m-2.s-4", "kg-1.m-2.s-4", "1/s4", "kg-1.m-2.s-4", "kg-1.m-2.s-4",
+    "kg-2.m-4.s-4"}) "intermediate values of the generated law (units in kg, m, s; rad = 1)";
 equation
   assert(det_Q*det_Q >= detQ_min*detQ_min, "singular point of the linearizing control law: |det Q(x)| < detQ_min");
   tau = tau_raw;

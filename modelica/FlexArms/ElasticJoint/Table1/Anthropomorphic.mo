@@ -25,10 +25,10 @@ model Anthropomorphic "Three-link anthropomorphic arm (Table 1, row 7): azimuth,
   output FlexArms.Units.Angle q[6](each start = 0, each fixed = true) "q[1] rotor 1, q[2] azimuth of link 1, q[3] rotor 2 (on link 1), q[4] elevation of link 2, q[5] rotor 3 (on link 2), q[6] link 3 w.r.t. link 2";
   output FlexArms.Units.AngularVelocity dq[6](each start = 0, each fixed = true) "time derivatives of q";
   output FlexArms.Units.Angle y[3] "link positions (the controlled outputs)";
-  Real B_E[6, 6] "inertia matrix B_E(q) of links and rotors";
-  Real c_E[6] "centrifugal and Coriolis terms";
-  Real e_E[6] "gravity terms";
-  Real r_E[6] "elastic terms";
+  Real B_E[6, 6](each unit = "kg.m2") "inertia matrix B_E(q) of links and rotors";
+  Real c_E[6](each unit = "N.m") "centrifugal and Coriolis terms";
+  Real e_E[6](each unit = "N.m") "gravity terms";
+  Real r_E[6](each unit = "N.m") "elastic terms";
 equation
   B_E = [JR1, 0, 0, 0, 0, 0; 0, I2*cos(q[4])^2 + I3*cos(q[4] + q[6])^2 + J1 + JR2p + JR3p + d2^2*m2*cos(q[4])^2 + l2^2*mr3*cos(q[4])^2 + m3*(d3*cos(q[4] + q[6]) + l2*cos(q[4]))^2, 0, 0, 0, 0; 0, 0, JR2, 0, 0, 0; 0, 0, 0, I2 + I3 + JR3 + d2^2*m2 + l2^2*mr3 + m3*(d3^2 + 2*d3*l2*cos(q[6]) + l2^2), JR3, I3 + d3*m3*(d3 + l2*cos(q[6])); 0, 0, 0, JR3, JR3, 0; 0, 0, 0, I3 + d3*m3*(d3 + l2*cos(q[6])), 0, I3 + d3^2*m3];
   c_E = {0, -2*dq[2]*(I2*dq[4]*sin(2*q[4])/2 + I3*dq[4]*sin(2*q[4] + 2*q[6])/2 + I3*dq[6]*sin(2*q[4] + 2*q[6])/2 + d2^2*dq[4]*m2*sin(2*q[4])/2 + d3^2*dq[4]*m3*sin(2*q[4] + 2*q[6])/2 + d3^2*dq[6]*m3*sin(2*q[4] + 2*q[6])/2 + d3*dq[4]*l2*m3*sin(2*q[4] + q[6]) + d3*dq[6]*l2*m3*sin(q[6])/2 + d3*dq[6]*l2*m3*sin(2*q[4] + q[6])/2 + dq[4]*l2^2*m3*sin(2*q[4])/2 + dq[4]*l2^2*mr3*sin(2*q[4])/2), 0, I2*dq[2]^2*sin(2*q[4])/2 + I3*dq[2]^2*sin(2*q[4] + 2*q[6])/2 + d2^2*dq[2]^2*m2*sin(2*q[4])/2 + d3^2*dq[2]^2*m3*sin(2*q[4] + 2*q[6])/2 + d3*dq[2]^2*l2*m3*sin(2*q[4] + q[6]) - 2*d3*dq[4]*dq[6]*l2*m3*sin(q[6]) - d3*dq[6]^2*l2*m3*sin(q[6]) + dq[2]^2*l2^2*m3*sin(2*q[4])/2 + dq[2]^2*l2^2*mr3*sin(2*q[4])/2, 0, I3*dq[2]^2*sin(2*q[4] + 2*q[6])/2 + d3^2*dq[2]^2*m3*sin(2*q[4] + 2*q[6])/2 + d3*dq[2]^2*l2*m3*sin(q[4] + q[6])*cos(q[4]) + d3*dq[4]^2*l2*m3*sin(q[6])};

@@ -14,10 +14,10 @@ model Cylindric "Two-link cylindric arm (Table 1, row 2): base rotation about th
   output Real q[4](unit = {"rad", "rad", "rad", "m"}, start = {0, 0, 0, 0.5}, each fixed = true) "q[1] rotor 1, q[2] link 1 (rotation about the vertical), q[3] rotor 2 (on link 1, radial axis), q[4] radius of the centre of mass of link 2 (m)";
   output Real dq[4](unit = {"rad/s", "rad/s", "rad/s", "m/s"}, each start = 0, each fixed = true) "time derivatives of q";
   output Real y[2](unit = {"rad", "m"}) "link positions (the controlled outputs)";
-  Real B_E[4, 4] "inertia matrix B_E(q) of links and rotors";
-  Real c_E[4] "centrifugal and Coriolis terms";
-  Real e_E[4] "gravity terms";
-  Real r_E[4] "elastic terms";
+  Real B_E[4, 4](unit = {{"kg.m2", "kg.m2", "kg.m2", "kg.m"}, {"kg.m2", "kg.m2", "kg.m2", "kg.m"}, {"kg.m2", "kg.m2", "kg.m2", "kg.m"}, {"kg.m", "kg.m", "kg.m", "kg"}}) "inertia matrix B_E(q) of links and rotors";
+  Real c_E[4](unit = {"N.m", "N.m", "N.m", "N"}) "centrifugal and Coriolis terms";
+  Real e_E[4](unit = {"N.m", "N.m", "N.m", "N"}) "gravity terms";
+  Real r_E[4](unit = {"N.m", "N.m", "N.m", "N"}) "elastic terms";
 equation
   B_E = [JR1, 0, 0, 0; 0, J1 + J2 + JR2p + m2*q[4]^2, 0, 0; 0, 0, JR2, 0; 0, 0, 0, m2];
   c_E = {0, 2*dq[2]*dq[4]*m2*q[4], 0, -dq[2]^2*m2*q[4]};

@@ -14,10 +14,10 @@ model HybridPolar "Two-link polar arm, first joint elastic, second rigid (Table 
   output FlexArms.Units.Angle q[3](each start = 0, each fixed = true) "q[1] rotor 1, q[2] azimuth of link 1, q[3] elevation of link 2 (rigid joint, driven by tau[2])";
   output FlexArms.Units.AngularVelocity dq[3](each start = 0, each fixed = true) "time derivatives of q";
   output FlexArms.Units.Angle y[2] "link positions (the controlled outputs)";
-  Real B_E[3, 3] "inertia matrix B_E(q) of links and rotors";
-  Real c_E[3] "centrifugal and Coriolis terms";
-  Real e_E[3] "gravity terms";
-  Real r_E[3] "elastic terms";
+  Real B_E[3, 3](each unit = "kg.m2") "inertia matrix B_E(q) of links and rotors";
+  Real c_E[3](each unit = "N.m") "centrifugal and Coriolis terms";
+  Real e_E[3](each unit = "N.m") "gravity terms";
+  Real r_E[3](each unit = "N.m") "elastic terms";
 equation
   B_E = [JR1, 0, 0; 0, I2*cos(q[3])^2 + J1 + JR2p + d2^2*m2*cos(q[3])^2, 0; 0, 0, I2 + JM2 + d2^2*m2];
   c_E = {0, dq[2]*dq[3]*(-I2 - d2^2*m2)*sin(2*q[3]), dq[2]^2*(I2 + d2^2*m2)*sin(2*q[3])/2};

@@ -19,10 +19,10 @@ model Planar "Two-link planar arm (Table 1, row 4): parallel axes, both joints e
   output FlexArms.Units.Angle q[4](each start = 0, each fixed = true) "q[1] rotor 1, q[2] link 1 (from the horizontal), q[3] rotor 2 (w.r.t. link 1), q[4] link 2 (w.r.t. link 1)";
   output FlexArms.Units.AngularVelocity dq[4](each start = 0, each fixed = true) "time derivatives of q";
   output FlexArms.Units.Angle y[2] "link positions (the controlled outputs)";
-  Real B_E[4, 4] "inertia matrix B_E(q) of links and rotors";
-  Real c_E[4] "centrifugal and Coriolis terms";
-  Real e_E[4] "gravity terms";
-  Real r_E[4] "elastic terms";
+  Real B_E[4, 4](each unit = "kg.m2") "inertia matrix B_E(q) of links and rotors";
+  Real c_E[4](each unit = "N.m") "centrifugal and Coriolis terms";
+  Real e_E[4](each unit = "N.m") "gravity terms";
+  Real r_E[4](each unit = "N.m") "elastic terms";
 equation
   B_E = [JR1, 0, 0, 0; 0, I1 + I2 + JR2 + d1^2*m1 + l1^2*mr2 + m2*(d2^2 + 2*d2*l1*cos(q[4]) + l1^2), JR2, I2 + d2*m2*(d2 + l1*cos(q[4])); 0, JR2, JR2, 0; 0, I2 + d2*m2*(d2 + l1*cos(q[4])), 0, I2 + d2^2*m2];
   c_E = {0, d2*dq[4]*l1*m2*(-2*dq[2] - dq[4])*sin(q[4]), 0, d2*dq[2]^2*l1*m2*sin(q[4])};

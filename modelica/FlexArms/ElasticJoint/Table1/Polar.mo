@@ -16,10 +16,10 @@ model Polar "Two-link polar arm (Table 1, row 3): azimuth and elevation joints (
   output FlexArms.Units.Angle q[4](each start = 0, each fixed = true) "q[1] rotor 1, q[2] azimuth of link 1, q[3] rotor 2 (on link 1, horizontal axis), q[4] elevation of link 2";
   output FlexArms.Units.AngularVelocity dq[4](each start = 0, each fixed = true) "time derivatives of q";
   output FlexArms.Units.Angle y[2] "link positions (the controlled outputs)";
-  Real B_E[4, 4] "inertia matrix B_E(q) of links and rotors";
-  Real c_E[4] "centrifugal and Coriolis terms";
-  Real e_E[4] "gravity terms";
-  Real r_E[4] "elastic terms";
+  Real B_E[4, 4](each unit = "kg.m2") "inertia matrix B_E(q) of links and rotors";
+  Real c_E[4](each unit = "N.m") "centrifugal and Coriolis terms";
+  Real e_E[4](each unit = "N.m") "gravity terms";
+  Real r_E[4](each unit = "N.m") "elastic terms";
 equation
   B_E = [JR1, 0, 0, 0; 0, I2*cos(q[4])^2 + J1 + JR2p + d2^2*m2*cos(q[4])^2, 0, 0; 0, 0, JR2, 0; 0, 0, 0, I2 + d2^2*m2];
   c_E = {0, dq[2]*dq[4]*(-I2 - d2^2*m2)*sin(2*q[4]), 0, dq[2]^2*(I2 + d2^2*m2)*sin(2*q[4])/2};

@@ -11,10 +11,10 @@ model SingleLink "Single link with an elastic joint (Table 1, row 1), vertical p
   output FlexArms.Units.Angle q[2](each start = 0, each fixed = true) "q[1] rotor 1, q[2] link (from the horizontal)";
   output FlexArms.Units.AngularVelocity dq[2](each start = 0, each fixed = true) "time derivatives of q";
   output FlexArms.Units.Angle y[1] "link positions (the controlled outputs)";
-  Real B_E[2, 2] "inertia matrix B_E(q) of links and rotors";
-  Real c_E[2] "centrifugal and Coriolis terms";
-  Real e_E[2] "gravity terms";
-  Real r_E[2] "elastic terms";
+  Real B_E[2, 2](each unit = "kg.m2") "inertia matrix B_E(q) of links and rotors";
+  Real c_E[2](each unit = "N.m") "centrifugal and Coriolis terms";
+  Real e_E[2](each unit = "N.m") "gravity terms";
+  Real r_E[2](each unit = "N.m") "elastic terms";
 equation
   B_E = [JR1, 0; 0, IL + dL^2*mL];
   c_E = {0, 0};

@@ -184,3 +184,15 @@ def test_dimensional_analysis_refuses_unlike_sums_and_finds_the_unknown_unit():
     # z has an unknown unit U: z / y + x forces U = m.s
     _, outputs, unknown = instruction_dimensions(_law(z / y + x, x, y, z), [["m"], ["s"], [("U", 0)]])
     assert unknown == (0, 1, 1) and outputs[(0, 0)] == (0, 1, 0)
+
+
+def test_a_unit_outside_the_grammar_is_said_and_gets_no_base_unit():
+    from cosim.compiler.flatmodel import Variable
+    from cosim.compiler.model_description import _unit_definitions
+    from cosim.errors import UnitWarning
+
+    variables = [Variable(name="a", kind="parameter", unit="N.M"), Variable(name="b", kind="parameter", unit="N.m")]
+    with pytest.warns(UnitWarning, match=r"unknown unit symbol 'M'.*variables a\)"):
+        root = _unit_definitions(variables)
+    units = {u.get("name"): u.find("BaseUnit") for u in root.iter("Unit")}
+    assert units["N.M"] is None and units["N.m"].attrib == {"kg": "1", "m": "2", "s": "-2"}

@@ -63,11 +63,10 @@ def engines_side_by_side(name, repeat=5):
     from bare_loop import bare_loop
 
     from cosim.fmus import FMUS
-    from cosim.runner import _system, plan_scenario
+    from cosim.runner import _system, plan_run
     from cosim.scenario import load_scenario
 
-    scenario = load_scenario(name)
-    table = plan_scenario(scenario)
+    scenario, table = plan_run(load_scenario(name))
     sim = scenario["simulation"]
     steps = int(round((sim["stop"] - sim.get("start", 0.0)) / sim["step"]))
     with _system(scenario, table, FMUS) as system:

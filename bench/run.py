@@ -60,11 +60,10 @@ def master_overhead():
     from fmpy import simulate_fmu
 
     from cosim.master import simulate
-    from cosim.runner import _system, plan_scenario
+    from cosim.runner import _system, plan_run
     from cosim.scenario import load_scenario
 
-    scenario = load_scenario("ej1_tracking")
-    table = plan_scenario(scenario)
+    scenario, table = plan_run(load_scenario("ej1_tracking"))
     sim = scenario["simulation"]
     system = _system(scenario, table, FMUS)
     plant = system.components["plant"].path

@@ -4,7 +4,9 @@ Files: ``results/<name>/{feedforward.csv, result.csv, result.mat, metrics.json, 
 and ``tests/reference/<name>.csv`` (compared signals only, written by :func:`bless` alone).
 """
 
+import copy
 import json
+import math
 from pathlib import Path
 
 from cosim.compiler.library import added_roots
@@ -13,6 +15,7 @@ from cosim.fmus import FMUS, fmu_path
 from cosim.master import System, simulate
 from cosim.master.system import Component
 from cosim.master.table import TableSource
+from cosim.planner.context import Plan, build_context, check_hold
 from cosim.project import REPOSITORY, project_of
 from cosim.scenario import REPO, Scenario, check_keys, load_scenario
 from cosim.scenario_schema import Key, check_planner_times, check_table
@@ -21,7 +24,7 @@ from cosim.traces.io import atomic_folder, atomic_path, read_csv, to_structured,
 from cosim.traces.metrics import compute_metrics
 from cosim.traces.stream import ResultFiles
 
-__all__ = ["load_checked", "load_checked_variants", "run_scenario", "plan_scenario", "compare_scenario",
+__all__ = ["load_checked", "load_checked_variants", "run_scenario", "plan_scenario", "plan_run", "planner_context", "compare_scenario",
            "bless_scenario", "RESULTS", "REFERENCES"]
 
 BUILTIN_PLANNERS = {"elastic_joint": "cosim.planner.elastic_joint_plans:tracking",
@@ -29,7 +32,9 @@ BUILTIN_PLANNERS = {"elastic_joint": "cosim.planner.elastic_joint_plans:tracking
                     "flexible_link": "cosim.planner.flexible_link:plan",
                     "kwon_book": "cosim.planner.kwon_book:plan",
                     "hybrid_planar": "cosim.analysis.hybrid_planner:plan",
-                    "end_effector": "cosim.planner.end_effector_plans:plan"}
+                    "end_effector": "cosim.planner.end_effector_plans:plan",
+                    "shaped": "cosim.planner.shaping:rigid",
+                    "shaped_step": "cosim.planner.shaping:step"}
 PLANNER_KIND = Key("string", "a built-in planner or 'package.module:function'", required=True)
 RESULTS = REPOSITORY.results
 REFERENCES = REPOSITORY.references
@@ -50,19 +55,23 @@ def _planner_function(kind, scenario):
 
 def check_planner_keys(scenario):
     """Refuse a [planner] key the planner does not declare (its ``options``; none declared: open),
-    a value that does not fit its declared :class:`~cosim.scenario_schema.Key`, a motion past stop."""
+    a value that does not fit its declared :class:`~cosim.scenario_schema.Key`, a motion past stop,
+    and a hold-aware column read through a linear table (:func:`~cosim.planner.context.check_hold`)."""
     planner = scenario.get("planner")
     if not planner:
         return
     variant = scenario.name.partition(":")[2]
     origin = f"{scenario.path}" + (f" (variant '{variant}')" if variant else "")
     check_table(planner, {"kind": PLANNER_KIND}, "[planner]", origin)
-    options = getattr(_planner_function(planner.get("kind"), scenario), "options", None)
+    function = _planner_function(planner.get("kind"), scenario)
+    options = getattr(function, "options", None)
     if options is not None:
         check_keys(planner, ("kind",) + tuple(options), "[planner]", origin)
     if isinstance(options, dict):
         check_table(planner, options, "[planner]", origin)
         check_planner_times(planner, options, scenario.settings, origin)
+    hold_aware = planner.get("hold_aware", True) if isinstance(options, dict) and "hold_aware" in options else True
+    check_hold(scenario.settings, getattr(function, "hold_columns", ()), hold_aware, origin)
 
 
 def load_checked(name):
@@ -77,17 +86,52 @@ def load_checked_variants(scenario):
     return scenario
 
 
-def plan_scenario(scenario, fmu_dir=FMUS):
-    """The feedforward table of the scenario's planner (None when it has none).
+def planner_context(scenario, fmu_dir=FMUS):
+    """The :class:`~cosim.planner.context.PlannerContext` of the scenario's planner, its keys
+    checked first (:func:`check_planner_keys`)."""
+    check_planner_keys(scenario)
+    function = _planner_function(scenario["planner"].get("kind"), scenario)
+    return build_context(scenario, fmu_dir, function)
 
-    A planner is a function ``(scenario, fmu_dir) -> structured array`` (``time`` first); it may
-    resolve component FMUs with :func:`fmu_path`.
+
+def plan_scenario(scenario, fmu_dir=FMUS):
+    """The feedforward table of the scenario's planner (None when it has none): :func:`plan_run`'s
+    table."""
+    return plan_run(scenario, fmu_dir)[1]
+
+
+def plan_run(scenario, fmu_dir=FMUS):
+    """Run the scenario's planner: ``(scenario, table)``, the scenario with the start values the
+    planner fixes set on its components (a :class:`~cosim.planner.context.Plan`'s ``parameters``,
+    e.g. a controller's hold), and the table (None when there is no planner).
+
+    A planner is a function ``plan(context) -> structured array`` (``time`` first) or
+    ``-> Plan``; the context (:class:`~cosim.planner.context.PlannerContext`) is built here, once.
     """
     planner = scenario.get("planner")
     if not planner:
-        return None
-    check_planner_keys(scenario)
-    return _planner_function(planner.get("kind"), scenario)(scenario, fmu_dir)
+        return scenario, None
+    function = _planner_function(planner.get("kind"), scenario)
+    result = function(planner_context(scenario, fmu_dir))
+    if isinstance(result, Plan):
+        return _with_planned_parameters(scenario, result.parameters), result.table
+    return scenario, result
+
+
+def _with_planned_parameters(scenario, parameters):
+    """The scenario with the planner's ``{component: {name: value}}`` set; a value the user set
+    differently is a ScenarioError naming the file, the component and the parameter."""
+    if not parameters:
+        return scenario
+    settings = copy.deepcopy(scenario.settings)
+    for component, values in parameters.items():
+        given = settings["components"][component].setdefault("parameters", {})
+        for name, value in values.items():
+            if name in given and not math.isclose(float(given[name]), float(value), rel_tol=1e-12, abs_tol=0.0):
+                raise ScenarioError(f"{scenario.path}: [components.{component}] parameters {name} = {given[name]}, "
+                                    f"but the planner derives {name} = {value!r} from the grid: leave it out")
+            given[name] = value
+    return Scenario(scenario.name, scenario.path, settings)
 
 
 def _system(scenario, table, fmu_dir):
@@ -116,7 +160,7 @@ def _with_overrides(scenario, overrides, what="command line"):
 def _simulate(scenario, fmu_dir, folder, engine=None, model_error=None):
     """Plan and co-simulate; result.csv and result.mat are written into ``folder`` as the run goes.
     ``model_error`` (dotted keys) applies to the co-simulated system only, after planning."""
-    table = plan_scenario(scenario, fmu_dir)
+    scenario, table = plan_run(scenario, fmu_dir)
     plant = _with_overrides(scenario, model_error, "model error") if model_error else scenario
     sim = scenario["simulation"]
     files = ResultFiles(folder, keep="metrics" in scenario.settings)

@@ -54,6 +54,8 @@ TYPES = {
     "string": (lambda v: isinstance(v, str), "a string"),
     "bool": (lambda v: isinstance(v, bool), "true or false"),
     "numbers": (_numbers, "a number or a list of numbers"),
+    "integers": (lambda v: isinstance(v, list) and len(v) > 0 and all(isinstance(x, int) and not isinstance(x, bool)
+                                                                     for x in v), "a list of integers"),
     "strings": (_strings, "a list of strings"),
     "deformations": (_deformations, "a list of signal names or [a, b] pairs of names (a - b)"),
     "end_time": (lambda v: (_number(v) and v >= 0) or v == "torque_end", "a time >= 0 (s) or 'torque_end'"),
@@ -181,8 +183,8 @@ def check_value(value, key, name, where, origin):
         close = difflib.get_close_matches(str(value), key.choices, n=1, cutoff=0.6)
         hint = f" (did you mean '{close[0]}'?)" if close else ""
         raise ScenarioError(f"{head}: must be one of {', '.join(key.choices)} ({key.doc}){hint}")
-    numbers = value if isinstance(value, list) and key.type == "numbers" else [value]
-    for x in numbers if key.type in ("number", "integer", "numbers") else ():
+    numbers = value if isinstance(value, list) and key.type in ("numbers", "integers") else [value]
+    for x in numbers if key.type in ("number", "integer", "numbers", "integers") else ():
         if key.minimum is not None and (x <= key.minimum if key.above else x < key.minimum):
             raise ScenarioError(f"{head}: must be {'>' if key.above else '>='} {key.minimum:g}")
         if key.maximum is not None and x > key.maximum:
@@ -266,7 +268,10 @@ def reference_markdown(planners):
     for pattern, spec in TABLES.items():
         out += [f"## {titles.get(pattern, f'[{pattern}]')}", "", *_rows(spec), ""]
     out += ["## [planner]", "", "`kind` (required): a built-in planner below, or `'package.module:function'`",
-            "(a function `(scenario, fmu_dir) -> table`; its `options` attribute declares its keys).", ""]
+            "(a function `plan(context) -> table`, the context a `cosim.planner.context.PlannerContext`;",
+            "its `options` attribute declares its keys: an undeclared key is an error naming it, and the",
+            "defaults below are filled in; its `hold_columns` names the columns that are means over each",
+            "controller sample, which must be read through a table with `interpolation = \"hold\"`).", ""]
     for kind, options in planners.items():
         out += [f"### kind = `{kind}`", "", *_rows(options), ""]
     return "\n".join(out).rstrip() + "\n"

@@ -9,7 +9,7 @@ from cosim.errors import PlannerError
 from cosim.planner.elastic_joint import Inversion, load_arm
 from cosim.planner.elastic_joint_plans import check_equilibrium, equilibrium
 from cosim.planner.profiles import MultiJoint, RestToRest, StateToState
-from cosim.runner import run_scenario
+from cosim.runner import planner_context, run_scenario
 from cosim.scenario import load_scenario
 from cosim.traces.io import read_csv
 from cosim.traces.metrics import max_tracking_error, tracking_error
@@ -158,7 +158,7 @@ def test_motor_trajectory_planner_against_scipy(tmp_path):
 
     scenario = load_scenario("ej1_motor_trajectory")
     scenario.settings["planner"]["hold_aware"] = False
-    table = motor_trajectory(scenario, "fmus")
+    table = motor_trajectory(planner_context(scenario))
     M, J, K, mgd = 0.4, 0.2, 100.0, 1.0 * 9.81 * 0.25  # OneLink.mo defaults
     motor = RestToRest(0.0, np.pi / 2, 1.0, 4)
     sol = solve_ivp(lambda t, x: [x[1], (-mgd * np.sin(x[0]) - K * (x[0] - motor(t))) / M], (0, 2.0), [0, 0],

@@ -12,7 +12,7 @@ from cosim.planner.end_effector import OutputPath, integrate_causal, invert_peri
 from cosim.planner.end_effector_plans import inversion
 from cosim.planner.flexible_arm import load_flexible_arm
 from cosim.planner.flexible_link import fmu_parameters, parameter_array
-from cosim.runner import plan_scenario, run_scenario
+from cosim.runner import plan_scenario, planner_context, run_scenario
 from cosim.scenario import load_scenario
 from cosim.traces.io import read_csv
 from cosim.traces.metrics import max_tracking_error
@@ -210,7 +210,7 @@ def test_table_torque_is_the_mean_over_each_sample():
     64-point trapezoid of the planner's own torque; point values differ by O(h tau')."""
     scenario = load_scenario("flexarm_end_effector")
     table = plan_scenario(scenario)
-    result, _, h = inversion(scenario, FMUS)
+    result, _, h = inversion(planner_context(scenario, FMUS))
     k = np.arange(0, 4000, 7)
     s = table["time"][k][:, None] + np.linspace(0.0, h, 65)[None]
     tau = result.torque(s.ravel()).reshape(2, *s.shape)
@@ -308,7 +308,7 @@ def test_no_convergence_is_a_named_error_with_the_history():
     scenario = load_scenario("flexarm_end_effector")
     scenario.settings["planner"].update(T=0.2, t0=1.9)
     with pytest.raises(ConvergenceError, match="did not converge.*update history") as err:
-        inversion(scenario, FMUS)
+        inversion(planner_context(scenario, FMUS))
     h = err.value.history
     # it contracts slowly (ratio 0.34) rather than diverging: below 1e-10 only after 22 iterations
     # (23 on the prototype's phiL = phi_i(l)), so the default limit of 20 is what it hits

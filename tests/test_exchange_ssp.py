@@ -17,7 +17,7 @@ from cosim.exchange.ssp_run import run_ssp, simulate_ssp
 from cosim.exchange.table_fmu import build_table_fmu
 from cosim.fmus import FMUS, fmu_path
 from cosim.master import simulate
-from cosim.runner import _system, plan_scenario
+from cosim.runner import _system, plan_run
 from cosim.scenario import Scenario, load_scenario, scenario_names
 from cosim.traces.io import read_csv, to_structured
 
@@ -159,9 +159,9 @@ def test_libcosim_applies_parameters_but_not_start_values_of_states(tmp_path):
 
 
 def _scenario_trace(name):
-    scenario = load_scenario(name)
+    scenario, table = plan_run(load_scenario(name), FMUS)
     sim = scenario["simulation"]
-    with _system(scenario, plan_scenario(scenario), FMUS) as system:
+    with _system(scenario, table, FMUS) as system:
         run = simulate(system, sim.get("start", 0.0), sim["stop"], sim["step"], sim.get("algorithm", "gauss-seidel"),
                        progress=False)
     assert run.complete

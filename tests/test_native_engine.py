@@ -15,7 +15,7 @@ from cosim.master import System, simulate
 from cosim.master import native, recording
 from cosim.master.system import Component
 from cosim.master.table import TableSource
-from cosim.runner import _system, plan_scenario
+from cosim.runner import _system, plan_run
 from cosim.scenario import load_scenario, scenario_names
 from cosim.traces.dymola_mat import write_dymola_mat
 from cosim.traces.io import to_structured, write_csv
@@ -52,8 +52,8 @@ def scenario_runs(library_fmus):
 
     def get(name):
         if name not in cache:
-            scenario = load_scenario(name)
-            table, sim = plan_scenario(scenario, fmu_dir), scenario["simulation"]
+            scenario, table = plan_run(load_scenario(name), fmu_dir)
+            sim = scenario["simulation"]
             cache[name] = _both(lambda: _system(scenario, table, fmu_dir), sim.get("start", 0.0), sim["stop"],
                                 sim["step"], sim.get("algorithm", "gauss-seidel"))
         return cache[name]
@@ -71,9 +71,9 @@ def test_every_shipped_scenario_gives_the_same_trace_with_both_engines(scenario_
 
 def test_output_interval_keeps_every_mth_row_and_the_last(scenario_runs, library_fmus):
     full, _ = scenario_runs("kb_inverse_joint_pd")  # 3000 steps, the controller every 10
-    scenario = load_scenario("kb_inverse_joint_pd")
     fmu_dir = Path(next(iter(library_fmus.values()))).parent
-    table, sim = plan_scenario(scenario, fmu_dir), scenario["simulation"]
+    scenario, table = plan_run(load_scenario("kb_inverse_joint_pd"), fmu_dir)
+    sim = scenario["simulation"]
     python, nat = _both(lambda: _system(scenario, table, fmu_dir), 0.0, sim["stop"], sim["step"],
                         output_interval=7)
     _same(python, nat)
@@ -88,9 +88,8 @@ def test_chunks_of_rows_and_of_wall_time_change_nothing(scenario_runs, library_f
     monkeypatch.setattr(native, "BUDGET_S", 0.0)  # back to Python after every step
     updates = []
     monkeypatch.setattr("cosim.master.algorithm._Progress.update", lambda self, t: updates.append(t))
-    scenario = load_scenario("ej1_tracking")
     fmu_dir = Path(next(iter(library_fmus.values()))).parent
-    table = plan_scenario(scenario, fmu_dir)
+    scenario, table = plan_run(load_scenario("ej1_tracking"), fmu_dir)
     with _system(scenario, table, fmu_dir) as system:
         nat = simulate(system, 0.0, 1.5, 1e-3, progress=False)
     _same(python, nat)

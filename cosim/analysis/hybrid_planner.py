@@ -13,10 +13,16 @@ joint 1, q2 for the rotor of joint 2), from the exact inversion of the HybridPla
 q2'' needs y up to its 4th derivative (CasADi differentiates phi along the jet). The parameters
 come from the plant FMU's model description (start values) with the scenario's overrides.
 
-Hold-aware (``hold_aware = true``, the default): the master holds each controller output over a
-communication step h, so the ``*_mid`` columns (what the controller reads) and tau_d are taken at
-t + h/2 (the midpoint rule gives the step mean to O(h^2)); y_d (for the metrics), theta_d and
-dtheta_d (compared with the plant at t) stay at t.
+Hold-aware (``hold_aware = true``, the default): the master holds each controller output over
+the controller's sample h (the grid's hold). tau_d (for the motor PD) is the mean of the inverse
+torque over [t_k, t_k + h] (:func:`cosim.planner.sampling.hold_means`). The linearizing controller
+approximates its own mean over the hold by the one-node Gauss rule, the midpoint: it evaluates
+its law at x + h_hold x' with h_hold = h/2, so its references, the ``*_mid`` columns, are the same
+rule's node values, y_d^[k](t_k + h/2) (``hold_means`` with one node). The planner sets the
+controller's ``h_hold`` to h/2 from the grid (a :class:`~cosim.planner.context.Plan` parameter; a
+different value in the scenario is an error); ``hold_aware = false`` sets it to 0 (the
+continuous law, references at t_k). y_d (for the metrics), theta_d and dtheta_d (compared with
+the plant at t) stay at t.
 
 Reference kinds (``[planner] reference``): ``rest_to_rest`` (per output q0, q1, T, delay, from
 cosim.planner.profiles.RestToRest with smoothness r) and ``pulse`` (y_d^[4] = amplitude on
@@ -28,9 +34,11 @@ import numpy as np
 from fmpy import read_model_description
 
 from cosim.errors import PlannerError
-from cosim.fmus import fmu_path
+from cosim.planner.context import Plan
 from cosim.planner.profiles import RestToRest
+from cosim.planner.sampling import hold_means
 from cosim.scenario_schema import Key
+from cosim.traces.io import to_structured
 
 __all__ = ["PARAMETERS", "plant_parameters", "reference_jets", "inverse_dynamics", "plan", "COLUMNS"]
 
@@ -41,13 +49,15 @@ COLUMNS = [f"{d}[{i}]" for d in DERIVS for i in (1, 2)] + \
           [f"{c}[{i}]" for c in ("tau_d", "theta_d", "dtheta_d") for i in (1, 2)]
 
 
-def plant_parameters(fmu_path, overrides=None):
-    """HybridPlanar parameters (and A1, A2, A3) from the FMU's start values and ``overrides``."""
-    md = read_model_description(str(fmu_path))
+def plant_parameters(source, overrides=None):
+    """HybridPlanar parameters (and A1, A2, A3) from the FMU's start values and ``overrides``;
+    ``source``: the FMU's path or a resolved FMU of the planner context."""
+    md = source.model_description if hasattr(source, "model_description") else read_model_description(str(source))
     p = {v.name: float(v.start) for v in md.modelVariables if v.name in PARAMETERS}
     missing = set(PARAMETERS) - set(p)
     if missing:
-        raise PlannerError(f"{fmu_path}: not a HybridPlanar model (no {', '.join(sorted(missing))})")
+        raise PlannerError(f"{getattr(source, 'fmu', source)}: not a HybridPlanar model "
+                           f"(no {', '.join(sorted(missing))})")
     p.update({k: float(v) for k, v in (overrides or {}).items() if k in PARAMETERS})
     p["A1"] = p["JR0"] + p["JR1"] + p["JRp"] + p["m1"] * p["l1"] ** 2 + p["mp"] * (p["l1"] ** 2 + p["l2"] ** 2)
     p["A2"] = p["JRp"] + p["mp"] * p["l2"] ** 2
@@ -103,41 +113,46 @@ def inverse_dynamics(p, jets):
     return {"q2": out[0], "dq2": out[1], "tau1": out[2], "tau2": out[3]}
 
 
-def plan(scenario, fmu_dir):
-    """Scenario planner: ``[planner]`` plant, reference and its settings.
+def plan(context):
+    """Scenario planner: ``[planner]`` plant, controller, reference and its settings.
 
     ``model = "nominal"`` inverts the plant's Modelica values without the scenario's parameter
     overrides of the plant (a feedforward from the nominal model on a mismatched arm).
     """
-    planner = scenario["planner"]
-    plant = scenario["components"][planner.get("plant", "plant")]
-    nominal = planner.get("model", "plant") == "nominal"
-    p = plant_parameters(fmu_path(plant, fmu_dir), None if nominal else plant.get("parameters"))
-    step = scenario["simulation"]["step"]
-    n = int(round(scenario["simulation"]["stop"] / step))
-    t = np.arange(n + 1) * step
-    jets = reference_jets(planner, t)
-    shift = step / 2 if planner.get("hold_aware", True) else 0.0
-    mid = reference_jets(planner, t + shift)
+    options = context.options
+    nominal = options["model"] == "nominal"
+    p = plant_parameters(context.component(options["plant"]), None if nominal else context.parameters(options["plant"]))
+    t, h = context.grid.times(), context.grid.hold
+    jets_at = lambda s: reference_jets(options, s)  # noqa: E731
+    jets = jets_at(t)
+    mid = hold_means(jets_at, t, h, nodes=1) if context.hold_aware else jets
     inv = inverse_dynamics(p, jets)
-    inv_mid = inverse_dynamics(p, mid)
-    table = np.zeros(n + 1, dtype=[("time", float)] + [(c, float) for c in COLUMNS])
-    table["time"] = t
-    for j, d in enumerate(DERIVS):
-        for i in (1, 2):
-            table[f"{d}[{i}]"] = jets[i - 1, j]
-            table[f"{d}_mid[{i}]"] = mid[i - 1, j]
-    table["tau_d[1]"], table["tau_d[2]"] = inv_mid["tau1"], inv_mid["tau2"]
-    table["theta_d[1]"], table["theta_d[2]"] = jets[0, 0], inv["q2"]
-    table["dtheta_d[1]"], table["dtheta_d[2]"] = jets[0, 1], inv["dq2"]
-    return table
+    tau = hold_means(lambda s: _torques(p, jets_at(s)), t, h) if context.hold_aware else _torques(p, jets)
+    columns = {f"{d}[{i}]": jets[i - 1, j] for j, d in enumerate(DERIVS) for i in (1, 2)}
+    columns.update({f"{d}_mid[{i}]": mid[i - 1, j] for j, d in enumerate(DERIVS) for i in (1, 2)})
+    columns.update({"tau_d[1]": tau[0], "tau_d[2]": tau[1], "theta_d[1]": jets[0, 0], "theta_d[2]": inv["q2"],
+                    "dtheta_d[1]": jets[0, 1], "dtheta_d[2]": inv["dq2"]})
+    table = to_structured(["time"] + COLUMNS, [t] + [columns[c] for c in COLUMNS])
+    controller = context.component(options["controller"])
+    if not controller.has_variable("h_hold"):
+        return table
+    return Plan(table, {options["controller"]: {"h_hold": h / 2 if context.hold_aware else 0.0}})
 
 
+def _torques(p, jets):
+    """(2, n): tau1, tau2 of the inverse dynamics along the jets."""
+    inv = inverse_dynamics(p, jets)
+    return np.array([inv["tau1"], inv["tau2"]])
+
+
+plan.hold_columns = tuple(f"{d}_mid" for d in DERIVS) + ("tau_d",)  # hold-aware: read held
 plan.options = {  # the [planner] keys it reads
     "plant": Key("string", "the arm's component", default="plant"),
+    "controller": Key("string", "the controller's component: its `every` sets the hold h; a linearizing one "
+                      "gets h_hold = h/2", default="controller"),
     "model": Key("string", "`nominal`: invert the Modelica values, not the scenario's parameters",
                  choices=("plant", "nominal"), default="plant"),
-    "hold_aware": Key("bool", "inverse at the middle of each sample", default=True),
+    "hold_aware": Key("bool", "tau_d: mean over each sample; references at its middle", default=True),
     "reference": Key("string", "desired outputs", choices=("rest_to_rest", "pulse"), default="rest_to_rest"),
     "smoothness": Key("integer", "derivatives zero at both ends (the controller needs 4)", minimum=4, default=4),
     "y1": Key("table", "rest-to-rest of output 1: {q0, q1, T, delay}"),

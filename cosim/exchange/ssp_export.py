@@ -25,7 +25,7 @@ from cosim.exchange.table_fmu import build_table_fmu
 from cosim.fmus import FMUS, REPO, fmu_path
 from cosim.generated_text import format_exact
 from cosim.master.system import parse_connection
-from cosim.runner import plan_scenario
+from cosim.runner import plan_run
 from cosim.scenario import Scenario, load_scenario
 from cosim.traces.io import atomic_path
 
@@ -183,7 +183,7 @@ def export_ssp(scenario, path, fmu_dir=FMUS):
             raise ExchangeError(f"component '{name}': {fmu} and {by_file[fmu.name]} would both be "
                                 f"resources/{fmu.name} in the SSP")
     _check_table_targets(scenario, fmus)
-    planned = plan_scenario(scenario, fmu_dir)
+    scenario, planned = plan_run(scenario, fmu_dir)  # with the start values the planner fixes
     path = Path(path)
     with tempfile.TemporaryDirectory(prefix="cosim_ssp_") as tmp:
         tables = _table_fmus(scenario, planned, tmp)

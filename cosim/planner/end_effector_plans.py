@@ -15,71 +15,54 @@ outputs), delta_d[j] (the planned deformation).
 """
 
 import numpy as np
-from fmpy import read_model_description
 
 from cosim.errors import PlannerError
-from cosim.fmus import fmu_path
 from cosim.planner import end_effector as ee
 from cosim.planner.flexible_arm import load_flexible_arm
-from cosim.planner.flexible_link import sample_mean, structured
+from cosim.planner.sampling import hold_means
 from cosim.scenario_schema import Key
+from cosim.traces.io import to_structured
 
-__all__ = ["plan", "inversion", "table_step"]
+__all__ = ["plan", "inversion"]
 
 PATHS = ("end_effector", "joint")
 OVERSAMPLING = 4  # inversion samples per table step (N = 16 000 over 4 s at 1 ms)
 
 
-def table_step(scenario):
-    """The table's step: the controller's sample (plant step x its ``every``)."""
-    cfg = scenario["planner"]
-    every = scenario["components"].get(cfg.get("controller", ""), {}).get("every", 1)
-    return scenario["simulation"]["step"] * every
-
-
-def _list(cfg, key):
-    value = cfg.get(key)
-    if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
-        raise PlannerError(f"[planner] {key} must be a list of model variable names (got {value!r})")
-    return value
-
-
-def inversion(scenario, fmu_dir):
-    """(Inversion, path, table step) of the scenario's ``[planner]``."""
-    cfg = scenario["planner"]
-    kind = cfg.get("path", "end_effector")
-    if kind not in PATHS:
-        raise PlannerError(f"[planner] path = '{kind}': one of {', '.join(PATHS)}")
-    plant = scenario["components"][cfg["plant"]]
-    class_name = read_model_description(str(fmu_path(plant, fmu_dir))).modelName
-    outputs, motors = _list(cfg, "outputs"), _list(cfg, "motors")
-    variables = motors + _list(cfg, "motor_velocities") + outputs
-    path = ee.OutputPath(cfg["y0"], cfg["y1"], cfg["T"], cfg["t0"], cfg.get("P", 0.0))
-    inverted = _list(cfg, "joints") if kind == "joint" else outputs
-    arm = load_flexible_arm(class_name, inverted, plant.get("parameters"), variables, rest=path.y0)
-    sim = scenario["simulation"]
-    window = cfg.get("window", [sim.get("start", 0.0), sim["stop"]])
-    h = table_step(scenario)
+def inversion(context):
+    """(Inversion, path, table step) of the scenario's ``[planner]`` (a
+    :class:`~cosim.planner.context.PlannerContext`)."""
+    cfg = context.options
+    plant = context.component(cfg["plant"])
+    outputs, motors = list(cfg["outputs"]), list(cfg["motors"])
+    variables = motors + list(cfg["motor_velocities"]) + outputs
+    path = ee.OutputPath(cfg["y0"], cfg["y1"], cfg["T"], cfg["t0"], cfg["P"])
+    inverted = list(cfg["joints"] or ()) if cfg["path"] == "joint" else outputs
+    if cfg["path"] == "joint" and not inverted:
+        raise PlannerError(f"{context.origin}: [planner] path = 'joint' needs joints (the joint angles y_d goes to)")
+    arm = load_flexible_arm(plant.class_name, inverted, context.parameters(cfg["plant"]), variables, rest=path.y0)
+    grid = context.grid
+    window = list(cfg["window"]) if cfg["window"] is not None else [grid.start, grid.stop]
+    h = grid.hold
     path.check_window(window, h)  # the jumps of y'' on the table grid: no held sample straddles one
-    n = int(round((window[1] - window[0]) / h)) * int(cfg.get("oversampling", OVERSAMPLING))
-    options = {"tol": float(cfg.get("tolerance", ee.TOLERANCE)),
-               "max_iterations": int(cfg.get("max_iterations", ee.MAX_ITERATIONS))}
-    if kind == "joint":
+    n = int(round((window[1] - window[0]) / h)) * int(cfg["oversampling"])
+    options = {"tol": float(cfg["tolerance"]), "max_iterations": int(cfg["max_iterations"])}
+    if cfg["path"] == "joint":
         return ee.integrate_causal(arm, path, window, n, **options), path, h
     result = ee.invert_periodic(arm, path, window, n, **options)
-    result.check_edges(float(cfg.get("cut", ee.CUT)))
+    result.check_edges(float(cfg["cut"]))
     return result, path, h
 
 
-def plan(scenario, fmu_dir):
+def plan(context):
     """The feedforward table (see the module docstring)."""
-    result, path, h = inversion(scenario, fmu_dir)
-    sim = scenario["simulation"]
-    t = sim.get("start", 0.0) + np.arange(int(round((sim["stop"] - sim.get("start", 0.0)) / h)) + 1) * h
-    if abs(t[-1] - sim["stop"]) > 1e-9 * h:
-        raise PlannerError(f"[simulation] stop = {sim['stop']} is not on the table grid of {h:g} s")
+    result, path, h = inversion(context)
+    grid = context.grid
+    t = grid.times()
+    if abs(t[-1] - grid.stop) > 1e-9 * h:
+        raise PlannerError(f"{context.origin}: [simulation] stop = {grid.stop} is not on the table grid of {h:g} s")
     n_j = path.n
-    tau = sample_mean(result.torque, t[:-1], h)
+    tau = hold_means(result.torque, t[:-1], h)
     tau = np.hstack([tau, result.torque(t[-1:])])  # the last row acts over no step
     e = result.evaluate(t)
     cols = {"time": t}
@@ -89,9 +72,10 @@ def plan(scenario, fmu_dir):
     y = path.jet(t)
     cols.update({f"y_d[{i + 1}]": y[i] for i in range(n_j)})
     cols.update({f"delta_d[{j + 1}]": e["delta"][j] for j in range(result.arm.n_f)})
-    return structured(cols)
+    return to_structured(list(cols), list(cols.values()))
 
 
+plan.hold_columns = ("tau_d",)  # means over each hold
 plan.options = {  # the [planner] keys it reads
     "plant": Key("string", "the arm's component", required=True),
     "controller": Key("string", "the controller's component (its `every` sets the table step)"),

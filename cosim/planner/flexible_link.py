@@ -19,20 +19,37 @@ from numpy.polynomial import Polynomial
 from scipy.integrate import solve_ivp
 
 from cosim.errors import PlannerError
-from cosim.fmus import fmu_path
+from cosim.planner.sampling import hold_means
 from cosim.scenario_schema import Key
+from cosim.traces.io import to_structured
 
 __all__ = ["fmu_parameters", "parameter_array", "ModalArm", "modal_arm_from_fmu", "flat_output_coefficients",
            "state_transform", "FlatOutputPlan", "plan_state_to_state", "joint_trajectory",
-           "plan_rest_to_rest", "sample_mean", "structured", "plan"]
+           "plan_rest_to_rest", "source_name", "plan"]
 
 
-def fmu_parameters(path, overrides=None):
+def _description(source):
+    """The model description of ``source``: a path, a model description or a
+    :class:`~cosim.planner.context.Resolved` (its own, read once)."""
+    if hasattr(source, "model_description"):
+        return source.model_description
+    return source if hasattr(source, "modelVariables") else read_model_description(str(source))
+
+
+def source_name(source):
+    """How a message names ``source``: the FMU's path, else the model's name."""
+    if hasattr(source, "fmu"):
+        return str(source.fmu)
+    return source.modelName if hasattr(source, "modelName") else str(source)
+
+
+def fmu_parameters(source, overrides=None):
     """Start values of every parameter of an FMU (``{name: float}``), scenario overrides applied.
 
+    ``source``: the FMU's path, its model description or a resolved FMU of the planner context.
     Array overrides (``omega = [..]``) are expanded to ``omega[1]``, ...
     """
-    md = read_model_description(str(path))
+    md = _description(source)
     values = {v.name: float(v.start) for v in md.modelVariables
               if v.causality == "parameter" and v.start is not None}
     for key, value in (overrides or {}).items():
@@ -69,9 +86,10 @@ class ModalArm:
         return len(self.omega)
 
 
-def modal_arm_from_fmu(path, overrides=None):
-    """The :class:`ModalArm` of a FlexibleLink.OneLinkModal FMU (e.g. Examples.DeLucaOneLink)."""
-    p = fmu_parameters(path, overrides)
+def modal_arm_from_fmu(source, overrides=None):
+    """The :class:`ModalArm` of a FlexibleLink.OneLinkModal FMU (e.g. Examples.DeLucaOneLink);
+    ``source`` as for :func:`fmu_parameters`."""
+    p, path = fmu_parameters(source, overrides), source_name(source)
     n = int(round(p.get("n", 0))) or sum(1 for k in p if k.startswith("omega["))
     arm = ModalArm(p["J0"], *(parameter_array(p, k, (n,), str(path)) for k in ("omega", "dphi0", "phiL", "zeta")))
     if np.any(arm.zeta != 0):
@@ -259,43 +277,26 @@ def joint_trajectory(arm, theta_d, t, delta0=None, ddelta0=None, rtol=1e-10):
     return {"delta": delta, "ddelta": ddelta, "theta": theta, "tau": tau}
 
 
-def sample_mean(fun, t, h, nodes=8):
-    """Mean of ``fun`` over [t_k, t_k + h] per sample (Gauss-Legendre): what a held torque must be."""
-    x, w = np.polynomial.legendre.leggauss(nodes)
-    return sum(wi * fun(t + h * (xi + 1) / 2) for xi, wi in zip(x, w)) / 2
-
-
-def structured(columns):
-    """A structured array from an ordered ``{name: 1-D array}`` (``time`` first)."""
-    names = list(columns)
-    table = np.zeros(len(columns["time"]), dtype=[(c, float) for c in names])
-    for c in names:
-        table[c] = columns[c]
-    return table
-
-
-def plan(scenario, fmu_dir):
+def plan(context):
     """Scenario planner of fl1_rest_to_rest: ``[planner]`` plant, controller, theta0, theta1, T, degree, t0.
 
     Table columns: tau_d[1] (mean over each controller sample), theta_d[1], dtheta_d[1] (joint
     clamped angle and velocity, by inverting (19)), y_d[1] (flat output), y_tip_d[1] (tip angle
     (8) of the plan), delta_d[i].
     """
-    cfg = scenario["planner"]
-    plant = scenario["components"][cfg["plant"]]
-    arm = modal_arm_from_fmu(fmu_path(plant, fmu_dir), plant.get("parameters"))
-    plan_ = plan_rest_to_rest(arm, cfg["theta0"], cfg["theta1"], cfg["T"], cfg.get("degree"))
-    every = scenario["components"].get(cfg.get("controller", ""), {}).get("every", 1)
-    h = scenario["simulation"]["step"] * every
-    t0 = float(cfg.get("t0", 0.0))
-    t = np.arange(int(round(scenario["simulation"]["stop"] / h)) + 1) * h
+    options = context.options
+    arm = modal_arm_from_fmu(context.component(options["plant"]), context.parameters(options["plant"]))
+    plan_ = plan_rest_to_rest(arm, options["theta0"], options["theta1"], options["T"], options["degree"])
+    t, h = context.grid.times(), context.grid.hold
+    t0 = context.grid.start if options["t0"] is None else float(options["t0"])
     ref = plan_.references(t - t0)
-    cols = {"time": t, "tau_d[1]": sample_mean(plan_.torque, t - t0, h), "theta_d[1]": ref["theta_joint"],
+    cols = {"time": t, "tau_d[1]": hold_means(plan_.torque, t - t0, h), "theta_d[1]": ref["theta_joint"],
             "dtheta_d[1]": ref["dtheta_joint"], "y_d[1]": ref["y_d"], "y_tip_d[1]": ref["y_tip"]}
     cols.update({f"delta_d[{i + 1}]": ref["delta"][i] for i in range(arm.n)})
-    return structured(cols)
+    return to_structured(list(cols), list(cols.values()))
 
 
+plan.hold_columns = ("tau_d",)  # means over each hold
 plan.options = {  # the [planner] keys it reads
     "plant": Key("string", "the arm's component", required=True),
     "controller": Key("string", "the controller's component (its `every` sets the torque's sample)"),
@@ -303,5 +304,5 @@ plan.options = {  # the [planner] keys it reads
     "theta1": Key("number", "joint angle at the end (rad)", required=True),
     "T": Key("number", "duration of the move (s); t0 + T <= stop", required=True, minimum=0.0, above=True),
     "degree": Key("integer", "degree of the flat-output polynomial (default: the least that fits)", minimum=1),
-    "t0": Key("number", "start of the move (s)", minimum=0.0, default=0.0),
+    "t0": Key("number", "start of the move (s; default [simulation] start)", minimum=0.0),
 }

@@ -12,11 +12,11 @@ from numpy.polynomial import Polynomial
 from scipy.linalg import expm, solve_discrete_are
 
 from cosim.errors import PlannerError
-from cosim.fmus import fmu_path
-from cosim.planner.flexible_link import fmu_parameters, parameter_array, structured
+from cosim.planner.flexible_link import fmu_parameters, parameter_array, source_name
 from cosim.planner.rest_tails import default_duration, state_space, with_rest_tails
 from cosim.planner.stable_inversion import InversionResult, InverseSystem, invert_time_domain, truncation_window
 from cosim.scenario_schema import Key
+from cosim.traces.io import to_structured
 
 __all__ = ["AccelerationProfile", "arm_matrices", "inverse_trajectories", "discrete_lq_gain", "plan"]
 
@@ -75,9 +75,11 @@ class AccelerationProfile:
         return out.reshape(t.shape)
 
 
-def arm_matrices(path, overrides=None):
-    """M, D, K, B and the output rows (joint, tip, strains, l) of a FlexibleLink.OneLinkAssumedModes FMU."""
-    p = fmu_parameters(path, overrides)
+def arm_matrices(source, overrides=None):
+    """M, D, K, B and the output rows (joint, tip, strains, l) of a FlexibleLink.OneLinkAssumedModes FMU
+    (``source``: its path, model description or resolved FMU, as for
+    :func:`~cosim.planner.flexible_link.fmu_parameters`)."""
+    p, path = fmu_parameters(source, overrides), source_name(source)
     n = int(round(p["n"])) + 1 if "n" in p else int(round(np.sqrt(sum(k.startswith("M[") for k in p))))
     mats = {k: parameter_array(p, k, (n, n), str(path)) for k in ("M", "D", "K")}
     vecs = {k: parameter_array(p, k, (n,), str(path))
@@ -139,16 +141,16 @@ def _inverse_on_grid(arm, profile, h_table, cfg):
     """Inverse trajectories with ``oversampling`` inversion samples per table sample, its torque cut
     to the window of the truncation rule (tails = "truncate", the paper's) or completed by exact
     rest transfers of ``tail_duration`` s before and after it (tails = "rest")."""
-    h, level = h_table / int(cfg.get("oversampling", 10)), float(cfg.get("truncation", 0.005))
-    tails = cfg.get("tails", "truncate")
+    h, level = h_table / int(cfg["oversampling"]), float(cfg["truncation"])
+    tails = cfg["tails"]
     if tails not in ("truncate", "rest"):
         raise PlannerError(f"[planner] tails = '{tails}': one of truncate, rest")
     if tails == "truncate":
-        result, (t_s, t_e), system = inverse_trajectories(arm, profile, h, cfg.get("window"), level)
+        result, (t_s, t_e), system = inverse_trajectories(arm, profile, h, cfg["window"], level)
         keep = (result.time >= t_s - 1e-12) & (result.time <= t_e + 1e-12)
         return result, np.where(keep, result.tau, 0.0), (t_s, t_e), system
     duration = _tail_duration(cfg, arm, h)
-    result, span, system = inverse_trajectories(arm, profile, h, cfg.get("window"), level,
+    result, span, system = inverse_trajectories(arm, profile, h, cfg["window"], level,
                                                 extend=duration + 2 * h_table)
     result, acting = with_rest_tails(result, span, arm["M"], arm["D"], arm["K"], arm["B"], duration)
     return result, result.tau, acting, system
@@ -156,7 +158,7 @@ def _inverse_on_grid(arm, profile, h_table, cfg):
 
 def _tail_duration(cfg, arm, h):
     """[planner] tail_duration (s), checked; default: one period of the slowest mode of ``arm``."""
-    value = cfg.get("tail_duration")
+    value = cfg["tail_duration"]
     if value is None:
         return default_duration(arm["K"], arm["M"])
     try:
@@ -173,34 +175,45 @@ def _tail_duration(cfg, arm, h):
     return duration
 
 
-def _table_sample(t_fine, values, t_table, h, mean):
-    """Value at each table time (or, ``mean``: trapezoidal mean over [t_k, t_k + h]); 0 outside."""
-    if not mean:
-        return np.interp(t_table, t_fine, values, left=values[0], right=values[-1])
-    grid = np.linspace(0.0, h, 17)
-    samples = np.interp(t_table[:, None] + grid[None], t_fine, values, left=0.0, right=0.0)
-    return np.trapezoid(samples, grid, axis=1) / h
+def _table_sample(t_fine, values, t_table):
+    """Value at each table time (the end values outside the fine grid)."""
+    return np.interp(t_table, t_fine, values, left=values[0], right=values[-1])
 
 
-def _references(cfg, arm, profile, t_rel, h, every_h):
+def _trapezoid_hold_mean(t_fine, values, starts, hold):
+    """17-point trapezoidal mean over [t_k, t_k + hold] of the linear interpolant of the fine samples
+    (0 outside them).
+
+    Not :func:`cosim.planner.sampling.hold_means` yet: the exact mean of the interpolant (one
+    midpoint panel per fine interval) differs from this by 1.5e-4 N m in the holds that contain
+    the window's cuts and the mid-move (3e-5 of the torque's range), which moves controller.tau of
+    kb_inverse_joint_pd and kb_inverse_full_state out of their stored reference tubes (33 x the
+    tube's half-width). Switching needs those references re-blessed on purpose.
+    """
+    grid = np.linspace(0.0, hold, 17)
+    samples = np.interp(starts[:, None] + grid[None], t_fine, values, left=0.0, right=0.0)
+    return np.trapezoid(samples, grid, axis=1) / hold
+
+
+def _references(cfg, arm, profile, t_rel, starts, h, every_h, lead):
     """Reference columns of the case ``cfg['case']`` on the plant grid t_rel (relative to the
-    motion start); the torque is the mean over the controller sample holding it (``every_h``)."""
-    case = cfg.get("case", "inverse")
+    motion start); the torque is the mean over the controller sample holding each row (``starts``,
+    relative, of length ``every_h``). ``lead``: the time from the run's start to the motion's."""
+    case = cfg["case"]
     if case not in ("open_loop", "step", "nominal", "inverse"):
         raise PlannerError(f"[planner] case = '{case}': one of open_loop, step, nominal, inverse")
     res, tau, span, _ = _inverse_on_grid(arm, profile, h, cfg)
-    if -span[0] > float(cfg["t0"]) + 1e-12:
-        tails = " and the rest tail" if cfg.get("tails") == "rest" else ""
-        raise PlannerError(f"[planner] t0 = {cfg['t0']} s is shorter than the pre-actuation window "
-                           f"{-span[0]:.4g} s of the {100 * float(cfg.get('truncation', 0.005)):g} % rule{tails}")
+    if -span[0] > lead + 1e-12:
+        tails = " and the rest tail" if cfg["tails"] == "rest" else ""
+        since = "" if lead == float(cfg["t0"]) else f" (from [simulation] start: {lead:g} s)"
+        raise PlannerError(f"[planner] t0 = {cfg['t0']} s{since} is shorter than the pre-actuation window "
+                           f"{-span[0]:.4g} s of the {100 * float(cfg['truncation']):g} % rule{tails}")
     nq = res.q.shape[0]
-    x = {f"x_d[{i + 1}]": _table_sample(res.time, np.vstack([res.q, res.dq])[i], t_rel, every_h, False)
-         for i in range(2 * nq)}
+    x = {f"x_d[{i + 1}]": _table_sample(res.time, np.vstack([res.q, res.dq])[i], t_rel) for i in range(2 * nq)}
     cj = arm["C_joint"]
-    starts = np.floor((t_rel - t_rel[0]) / every_h + 1e-9) * every_h + t_rel[0]  # controller sample of each row
-    cols = {"tau_d[1]": _table_sample(res.time, tau, starts, every_h, True),
-            "theta_d[1]": _table_sample(res.time, cj @ res.q, t_rel, every_h, False),
-            "dtheta_d[1]": _table_sample(res.time, cj @ res.dq, t_rel, every_h, False)}
+    cols = {"tau_d[1]": _trapezoid_hold_mean(res.time, tau, starts, every_h),
+            "theta_d[1]": _table_sample(res.time, cj @ res.q, t_rel),
+            "dtheta_d[1]": _table_sample(res.time, cj @ res.dq, t_rel)}
     y, v = profile.derivative(t_rel, 0), profile.derivative(t_rel, 1)
     if case in ("step", "nominal"):
         y_ref = np.where(t_rel >= 0, profile.distance, 0.0) if case == "step" else y
@@ -211,11 +224,11 @@ def _references(cfg, arm, profile, t_rel, h, every_h):
     cols.update(x)
     cols["y_tip_d[1]"] = y
     for name, key in (("strain_base_d[1]", "C_strain_base"), ("strain_mid_d[1]", "C_strain_mid")):
-        cols[name] = _table_sample(res.time, arm[key] @ res.q, t_rel, every_h, False)
+        cols[name] = _table_sample(res.time, arm[key] @ res.q, t_rel)
     return cols
 
 
-def plan(scenario, fmu_dir):
+def plan(context):
     """Planner of the kb_* scenarios.
 
     ``[planner]``: inverse_model (component name or Modelica class of the inverse model, default
@@ -226,21 +239,23 @@ def plan(scenario, fmu_dir):
     window edges | "rest": exact transfers to rest there, :mod:`cosim.planner.rest_tails`),
     tail_duration (s; default one period of the slowest flexible mode of the inverse model).
     """
-    cfg = scenario["planner"]
-    model = cfg.get("inverse_model", "FlexArms.Examples.KwonBookArm2")
-    arm = arm_matrices(fmu_path({"model": model}, fmu_dir))
+    cfg = context.options
+    model = cfg["inverse_model"]
+    inverse = context.component(model) if model in context.settings["components"] else context.model(model)
+    arm = arm_matrices(inverse)
     profile = AccelerationProfile(cfg["distance"], cfg["t_f"], cfg["P"])
     if profile.P == 0.0:
         raise PlannerError("[planner] P = 0 is the bang-bang profile: its acceleration jumps, so the inverse "
                            "torque (feedthrough F_i2 y'') jumps by F_i2 a_max; the inversion needs a "
                            "continuous acceleration (P > 0)")
-    every = scenario["components"].get(cfg.get("controller", ""), {}).get("every", 1)
-    h = scenario["simulation"]["step"]
-    t = np.arange(int(round(scenario["simulation"]["stop"] / h)) + 1) * h
-    cols = {"time": t, **_references(cfg, arm, profile, t - float(cfg["t0"]), h, h * every)}
-    return structured(cols)
+    grid, t0 = context.grid, float(cfg["t0"])
+    t = grid.times(base=True)
+    cols = {"time": t, **_references(cfg, arm, profile, t - t0, grid.sample_starts(t) - t0, grid.step, grid.hold,
+                                     t0 - grid.start)}
+    return to_structured(list(cols), list(cols.values()))
 
 
+plan.hold_columns = ("tau_d",)  # means over each hold
 plan.options = {  # the [planner] keys it reads (lq_q, lq_r document the LQ gain, checked by the tests)
     "controller": Key("string", "the controller's component (its `every` sets the table's sample)"),
     "case": Key("string", "which feedforward", choices=("open_loop", "step", "nominal", "inverse"),
@@ -250,9 +265,9 @@ plan.options = {  # the [planner] keys it reads (lq_q, lq_r document the LQ gain
     "P": Key("number", "cubic fraction of the acceleration profile (Fig. 6; 0: bang-bang, refused)",
              required=True, minimum=0.0, maximum=0.25),
     "t0": Key("number", "start of the move (s); covers the pre-actuation", required=True, minimum=0.0),
-    "inverse_model": Key("string", "Modelica class of the inverse model",
+    "inverse_model": Key("string", "component or Modelica class of the inverse model",
                          default="FlexArms.Examples.KwonBookArm2"),
-    "oversampling": Key("integer", "inversion samples per table sample", minimum=1),
+    "oversampling": Key("integer", "inversion samples per table sample", minimum=1, default=10),
     "truncation": Key("number", "relative size at which the inverse's tails are cut", minimum=0.0, above=True,
                       maximum=1.0, default=0.005),
     "window": Key("numbers", "[pre, post] window of the inversion (s)", minimum=0.0),

@@ -1,5 +1,8 @@
 """Shaped commands for scenarios: the rigid-model reference that a joint PD tracks, and a step.
 
+The scenario planners are named from :mod:`cosim.planner.shaping` (``kind =
+"cosim.planner.shaping:rigid"``, ``...:step``), which imports them from here.
+
 The shaper is designed for the modes the command excites: those of the closed loop of the
 nominal plant (its linear model read from the plant FMU's model description) and the joint PD
 (gains from the controller component), at the controller's gains, ignoring sampling and the
@@ -16,18 +19,21 @@ import numpy as np
 from scipy.linalg import null_space
 
 from cosim.errors import PlannerError
-from cosim.planner.flexible_link import fmu_parameters, parameter_array, sample_mean, structured
+from cosim.planner.flexible_link import fmu_parameters, parameter_array, source_name
 from cosim.planner.profiles import RestToRest
 from cosim.planner.rest_tails import state_space
-from cosim.planner.shaping import design
+from cosim.planner.sampling import hold_means
+from cosim.scenario_schema import Key
+from cosim.traces.io import to_structured
 
-__all__ = ["linear_arm", "closed_loop_modes", "rigid_inertia", "rigid", "step"]
+__all__ = ["linear_arm", "closed_loop_modes", "rigid_inertia", "rigid", "step", "RIGID_OPTIONS", "STEP_OPTIONS"]
 
 
-def linear_arm(path, overrides=None):
+def linear_arm(source, overrides=None):
     """M, D, K, B, C_joint of a one-link plant FMU: FlexibleLink.OneLinkModal (J0, omega, zeta,
-    dphi0) or FlexibleLink.OneLinkAssumedModes (M, D, K, B, C_joint)."""
-    p = fmu_parameters(path, overrides)
+    dphi0) or FlexibleLink.OneLinkAssumedModes (M, D, K, B, C_joint); ``source``: its path, model
+    description or resolved FMU."""
+    p, path = fmu_parameters(source, overrides), source_name(source)
     if "J0" in p and "omega[1]" in p:
         n = sum(1 for k in p if k.startswith("omega["))
         w, z, b = (parameter_array(p, k, (n,), str(path)) for k in ("omega", "zeta", "dphi0"))
@@ -66,94 +72,124 @@ def closed_loop_modes(arm, Kp, Kd):
     return [(float(abs(s)), float(-s.real / abs(s))) for s in pairs]
 
 
-def _gains(scenario, fmu_dir, name):
-    from cosim.fmus import fmu_path
-
-    comp = scenario["components"].get(name)
-    if comp is None:
-        raise PlannerError(f"{scenario.path}: [planner] controller = '{name}' is not a component")
-    p = fmu_parameters(fmu_path(comp, fmu_dir), comp.get("parameters"))
+def _gains(context, name):
+    settings = context.component_settings(name)
+    p = fmu_parameters(context.component(name), context.parameters(name))
     for kp, kd in (("Kp", "Kd"), ("Kx[1]", "Kx[2]")):
         if kp in p and kd in p:
             return p[kp], p[kd]
-    raise PlannerError(f"{scenario.path}: controller '{name}' has neither Kp, Kd nor Kx[1], Kx[2]")
+    raise PlannerError(f"{context.origin}: controller '{name}' ({settings.get('model', settings.get('fmu'))}) "
+                       "has neither Kp, Kd nor Kx[1], Kx[2]")
 
 
-def _modes(cfg, scenario, fmu_dir, arm):
+def _modes(context, arm):
     """The (omega, zeta) list the shaper is designed for."""
-    if "frequency" in cfg:
+    cfg = context.options
+    if cfg["frequency"] is not None:
         w = np.atleast_1d(np.asarray(cfg["frequency"], float))
-        z = np.broadcast_to(np.asarray(cfg.get("damping", 0.0), float), w.shape)
+        z = np.broadcast_to(np.asarray(cfg["damping"], float), w.shape)
         return list(zip(w, z))
-    Kp, Kd = _gains(scenario, fmu_dir, cfg["controller"]) if cfg.get("controller") else (0.0, 0.0)
+    Kp, Kd = _gains(context, cfg["controller"]) if cfg["controller"] else (0.0, 0.0)
     modes = closed_loop_modes(arm, Kp, Kd)
     chosen = []
-    for index in cfg.get("modes", [1]):
-        if not (isinstance(index, int) and 1 <= index <= len(modes)):
-            raise PlannerError(f"{scenario.path}: [planner] modes: {index!r} is not a mode (1..{len(modes)})")
+    for index in cfg["modes"]:
+        if not 1 <= index <= len(modes):
+            raise PlannerError(f"{context.origin}: [planner] modes: {index!r} is not a mode (1..{len(modes)})")
         chosen.append(modes[index - 1])
     return chosen
 
 
-def _profile(cfg, scenario):
+def _profile(context):
     """The unshaped joint motion: ``profile = "polynomial"`` (theta0, theta1, T, r) or
     ``"kwon_book"`` (distance, t_f, P: the acceleration profile of Kwon and Book)."""
-    kind = cfg.get("profile", "polynomial")
-    if kind == "polynomial":
-        p = RestToRest(cfg.get("theta0", 0.0), cfg["theta1"], cfg["T"], int(cfg.get("r", 4)))
+    cfg = context.options
+    needed = ("theta1", "T") if cfg["profile"] == "polynomial" else ("distance", "t_f", "P")
+    missing = [k for k in needed if cfg[k] is None]
+    if missing:
+        raise PlannerError(f"{context.origin}: [planner] profile = '{cfg['profile']}' needs {', '.join(missing)}")
+    if cfg["profile"] == "polynomial":
+        p = RestToRest(cfg["theta0"], cfg["theta1"], cfg["T"], int(cfg["r"]))
         return lambda t, order: p.derivative(t, order)
-    if kind == "kwon_book":
-        from cosim.planner.kwon_book import AccelerationProfile
+    from cosim.planner.kwon_book import AccelerationProfile
 
-        p = AccelerationProfile(cfg["distance"], cfg["t_f"], cfg["P"])
-        return lambda t, order: p.derivative(t, order)
-    raise PlannerError(f"{scenario.path}: [planner] profile = '{kind}': one of polynomial, kwon_book")
+    p = AccelerationProfile(cfg["distance"], cfg["t_f"], cfg["P"])
+    return lambda t, order: p.derivative(t, order)
 
 
-def _grid(scenario, cfg):
-    every = scenario["components"].get(cfg.get("controller", ""), {}).get("every", 1)
-    h = scenario["simulation"]["step"]
-    t = np.arange(int(round(scenario["simulation"]["stop"] / h)) + 1) * h
-    return t, h, h * every
+def _t0(context):
+    """Start of the motion: ``[planner] t0``, else the run's start."""
+    t0 = context.options["t0"]
+    return context.grid.start if t0 is None else float(t0)
 
 
-def rigid(scenario, fmu_dir):
+def rigid(context):
     """Planner ``cosim.planner.shaping:rigid``: the rigid-model command, shaped.
 
     ``[planner]``: plant, controller, shaper (none | zv | zvd | ei), tolerance (EI, 0.05), modes
     (closed-loop flexible modes to shape, 1 = slowest) or frequency / damping, profile
     (polynomial: theta0, theta1, T, r | kwon_book: distance, t_f, P), t0 (motion start).
     """
-    from cosim.fmus import fmu_path
+    from cosim.planner.shaping import design
 
-    cfg = scenario["planner"]
-    plant = scenario["components"][cfg["plant"]]
-    arm = linear_arm(fmu_path(plant, fmu_dir), plant.get("parameters"))
-    shaper = design(cfg.get("shaper", "none"), _modes(cfg, scenario, fmu_dir, arm), cfg.get("tolerance", 0.05))
-    motion, J = _profile(cfg, scenario), rigid_inertia(arm)
-    t, h, every_h = _grid(scenario, cfg)
-    rel = t - float(cfg.get("t0", 0.0))
-    starts = np.floor(t / every_h + 1e-9) * every_h - float(cfg.get("t0", 0.0))
+    cfg = context.options
+    arm = linear_arm(context.component(cfg["plant"]), context.parameters(cfg["plant"]))
+    shaper = design(cfg["shaper"], _modes(context, arm), cfg["tolerance"])
+    motion, J = _profile(context), rigid_inertia(arm)
+    grid, t0 = context.grid, _t0(context)
+    t = grid.times(base=True)
     torque = lambda s: J * shaper.apply(motion, s, 2)  # noqa: E731
-    theta, dtheta = shaper.apply(motion, rel, 0), shaper.apply(motion, rel, 1)
-    return structured({"time": t, "tau_d[1]": sample_mean(torque, starts, every_h), "theta_d[1]": theta,
-                       "dtheta_d[1]": dtheta, "y_d[1]": theta, "y_tip_d[1]": theta})
+    theta, dtheta = shaper.apply(motion, t - t0, 0), shaper.apply(motion, t - t0, 1)
+    return to_structured(["time", "tau_d[1]", "theta_d[1]", "dtheta_d[1]", "y_d[1]", "y_tip_d[1]"],
+                         [t, hold_means(torque, grid.sample_starts(t) - t0, grid.hold), theta, dtheta, theta, theta])
 
 
-def step(scenario, fmu_dir):
+def step(context):
     """Planner ``cosim.planner.shaping:step``: a unit step at t0 (``height``), shaped for the plant's
     ``omega`` and ``zeta`` parameters (a one-mode plant) or the given frequency / damping."""
-    from cosim.fmus import fmu_path
+    from cosim.planner.shaping import design
 
-    cfg = scenario["planner"]
-    if "frequency" in cfg:
-        modes = _modes(cfg, scenario, fmu_dir, None)
+    cfg = context.options
+    if cfg["frequency"] is not None:
+        modes = _modes(context, None)
     else:
-        plant = scenario["components"][cfg["plant"]]
-        p = fmu_parameters(fmu_path(plant, fmu_dir), plant.get("parameters"))
+        if cfg["plant"] is None:
+            raise PlannerError(f"{context.origin}: [planner] needs plant (its omega, zeta) or frequency")
+        p = fmu_parameters(context.component(cfg["plant"]), context.parameters(cfg["plant"]))
         modes = [(p["omega"], p.get("zeta", 0.0))]
-    shaper = design(cfg.get("shaper", "none"), modes, cfg.get("tolerance", 0.05))
-    t, _, _ = _grid(scenario, cfg)
-    height = float(cfg.get("height", 1.0))
+    shaper = design(cfg["shaper"], modes, cfg["tolerance"])
+    t = context.grid.times(base=True)
+    height = float(cfg["height"])
     unit = lambda s, order: np.where(s >= -1e-12, height, 0.0)  # noqa: E731
-    return structured({"time": t, "u[1]": shaper.apply(unit, t - float(cfg.get("t0", 0.0)))})
+    return to_structured(["time", "u[1]"], [t, shaper.apply(unit, t - _t0(context))])
+
+
+_SHAPER = {
+    "plant": Key("string", "the arm's component (its linear model)"),
+    "shaper": Key("string", "the impulse sequence", choices=("none", "zv", "zvd", "ei"), default="none"),
+    "tolerance": Key("number", "EI: vibration tolerance V_tol", minimum=0.0, above=True, maximum=1.0, default=0.05),
+    "frequency": Key("numbers", "mode frequencies to shape (rad/s), instead of the closed-loop modes",
+                     minimum=0.0, above=True),
+    "damping": Key("numbers", "damping ratios of those modes", minimum=0.0, default=0.0),
+    "t0": Key("number", "start of the motion (s; default [simulation] start)", minimum=0.0),
+}
+RIGID_OPTIONS = {
+    **_SHAPER,
+    "plant": Key("string", "the arm's component (its linear model)", required=True),
+    "controller": Key("string", "the joint PD's component: its gains set the closed-loop modes, its `every` "
+                      "the torque's sample"),
+    "modes": Key("integers", "closed-loop flexible modes to shape (1: the slowest)", minimum=1, default=[1]),
+    "profile": Key("string", "the unshaped motion", choices=("polynomial", "kwon_book"), default="polynomial"),
+    "theta0": Key("number", "polynomial: joint angle at the start (rad)", default=0.0),
+    "theta1": Key("number", "polynomial: joint angle at the end (rad)"),
+    "T": Key("number", "polynomial: duration of the move (s)", minimum=0.0, above=True),
+    "r": Key("integer", "polynomial: derivatives zero at both ends", minimum=1, default=4),
+    "distance": Key("number", "kwon_book: tip angle of the move (rad)"),
+    "t_f": Key("number", "kwon_book: duration of the move (s)", minimum=0.0, above=True),
+    "P": Key("number", "kwon_book: cubic fraction of the acceleration profile", minimum=0.0, maximum=0.25),
+}
+STEP_OPTIONS = {
+    **_SHAPER,
+    "height": Key("number", "the step's height", default=1.0),
+}
+rigid.options, rigid.hold_columns = RIGID_OPTIONS, ("tau_d",)  # the [planner] keys; the means over each hold
+step.options = STEP_OPTIONS

@@ -21,8 +21,8 @@ For an undamped mode at frequency ratio r = omega / omega_design the closed form
 ZV |cos(pi r / 2)|, ZVD cos^2(pi r / 2), EI |(1 + V_tol) / 2 cos(pi r) + (1 - V_tol) / 2|.
 
 The scenario planners (``kind = "cosim.planner.shaping:rigid"`` and ``...:step``) are in
-:mod:`cosim.planner.shaped_commands`; they are re-exported here so that a scenario names them
-from this module.
+:mod:`cosim.planner.shaped_commands` (their options there too); they are re-exported here so
+that a scenario names them from this module.
 """
 
 from dataclasses import dataclass
@@ -170,21 +170,4 @@ def design(kind, modes, tolerance=0.05):
     return Shaper(shaper.times, shaper.amplitudes, kind.upper())
 
 
-def rigid(scenario, fmu_dir):
-    """Scenario planner: the rigid-model command, shaped (see :func:`cosim.planner.shaped_commands.rigid`)."""
-    from cosim.planner.shaped_commands import rigid as _rigid
-
-    return _rigid(scenario, fmu_dir)
-
-
-def step(scenario, fmu_dir):
-    """Scenario planner: a shaped step (see :func:`cosim.planner.shaped_commands.step`)."""
-    from cosim.planner.shaped_commands import step as _step
-
-    return _step(scenario, fmu_dir)
-
-
-# the [planner] keys each planner reads (unknown keys are refused by the runner)
-rigid.options = ("plant", "controller", "shaper", "tolerance", "modes", "frequency", "damping", "profile",
-                 "theta0", "theta1", "T", "r", "distance", "t_f", "P", "t0")
-step.options = ("plant", "shaper", "tolerance", "frequency", "damping", "height", "t0")
+from cosim.planner.shaped_commands import rigid, step  # noqa: E402  the scenario planners, named from here

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from cosim.fmus import FMUS, fmu_path
-from cosim.runner import RESULTS
+from cosim.runner import RESULTS, planner_context
 from cosim.traces.io import atomic_path, read_csv
 
 __all__ = ["SCENARIO", "ISSUE_PERCENT", "plots", "report", "forearm_shapes"]
@@ -126,7 +126,7 @@ def _report_lines(results):
     from cosim.scenario import load_scenario
 
     lines = ["FLEXARM end-effector tracking (De Luca 2000, section 5.2):"]
-    result, _, h = inversion(load_scenario(SCENARIO), FMUS)
+    result, _, h = inversion(planner_context(load_scenario(SCENARIO), FMUS))
     lines.append("  update history: " + ", ".join(f"{u:.2g}" for u in result.history))
     pk = result.peaks()
     lines.append("  in-motion peaks: " + ", ".join(f"tau{i + 1} {v:.3f} N m" for i, v in enumerate(pk["motion"])))

@@ -37,15 +37,14 @@ def _runs(scenario, table, engine, repeat):
 
 
 def _fmpy_plant_alone(scenario, table, repeat):
-    import numpy as np
     from fmpy import simulate_fmu
 
     from cosim.fmus import FMUS, fmu_path
+    from cosim.traces.io import to_structured
 
     column, var = PLANT_ALONE[scenario.name]
     sim, plant = scenario["simulation"], scenario["components"]["plant"]
-    inp = np.zeros(len(table), dtype=[("time", float), (var, float)])
-    inp["time"], inp[var] = table["time"], table[column]
+    inp = to_structured(["time", var], [table["time"], table[column]])
     path = str(fmu_path(plant, FMUS))
 
     def once():
@@ -101,12 +100,12 @@ from cosim.master import System, simulate
 from cosim.master.system import Component
 from cosim.master.table import TableSource
 from cosim.fmus import fmu_path
+from cosim.traces.io import to_structured
 from cosim.traces.stream import ResultFiles
 
 steps, h = int(sys.argv[1]), 1e-5
 t = np.linspace(0.0, steps * h, 1001)
-drive = np.zeros(len(t), dtype=[("time", float), ("tau", float)])
-drive["time"], drive["tau"] = t, 2.0 * np.sin(t)
+drive = to_structured(["time", "tau"], [t, 2.0 * np.sin(t)])
 plant = str(fmu_path({"model": "FlexArms.ElasticJoint.OneLink"}))
 with tempfile.TemporaryDirectory() as folder:
     files = ResultFiles(folder)

@@ -56,12 +56,12 @@ def main():
 
 
 def master_overhead():
-    import numpy as np
     from fmpy import simulate_fmu
 
     from cosim.master import simulate
     from cosim.runner import _system, plan_run
     from cosim.scenario import load_scenario
+    from cosim.traces.io import to_structured
 
     scenario, table = plan_run(load_scenario("ej1_tracking"))
     sim = scenario["simulation"]
@@ -72,8 +72,7 @@ def master_overhead():
         with _system(scenario, table, FMUS) as sys_:
             simulate(sys_, 0.0, sim["stop"], sim["step"], progress=False)
 
-    inp = np.zeros(len(table), dtype=[("time", float), ("tau", float)])
-    inp["time"], inp["tau"] = table["time"], table["tau_d[1]"]
+    inp = to_structured(["time", "tau"], [table["time"], table["tau_d[1]"]])
 
     def plant_alone():
         simulate_fmu(plant, fmi_type="CoSimulation", stop_time=sim["stop"], step_size=sim["step"],

@@ -127,7 +127,7 @@ def _with_planned_parameters(scenario, parameters):
     for component, values in parameters.items():
         given = settings["components"][component].setdefault("parameters", {})
         for name, value in values.items():
-            if name in given and not math.isclose(float(given[name]), float(value), rel_tol=1e-12, abs_tol=0.0):
+            if name in given and not _same_value(given[name], value):
                 raise ScenarioError(f"{scenario.path}: [components.{component}] parameters {name} = {given[name]}, "
                                     f"but the planner derives {name} = {value!r} from the grid: leave it out")
             given[name] = value
@@ -155,6 +155,12 @@ def _with_overrides(scenario, overrides, what="command line"):
     variants (an overridden run is a single one)."""
     settings = {k: v for k, v in scenario.settings.items() if k != "variants"}
     return Scenario(scenario.name, scenario.path, settings).with_overrides(overrides, what)
+
+
+def _same_value(given, derived):
+    """A user's start value agrees with the planner's (numbers: to 1e-12 relative)."""
+    numbers = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in (given, derived))
+    return math.isclose(given, derived, rel_tol=1e-12, abs_tol=0.0) if numbers else given == derived
 
 
 def _simulate(scenario, fmu_dir, folder, engine=None, model_error=None):

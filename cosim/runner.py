@@ -24,8 +24,8 @@ from cosim.traces.io import atomic_folder, atomic_path, read_csv, to_structured,
 from cosim.traces.metrics import compute_metrics
 from cosim.traces.stream import ResultFiles
 
-__all__ = ["load_checked", "load_checked_variants", "run_scenario", "plan_scenario", "plan_run", "planner_context", "compare_scenario",
-           "bless_scenario", "RESULTS", "REFERENCES"]
+__all__ = ["load_checked", "load_checked_variants", "run_scenario", "plan_scenario", "plan_run", "planner_context",
+           "compare_scenario", "bless_scenario", "RESULTS", "REFERENCES"]
 
 BUILTIN_PLANNERS = {"elastic_joint": "cosim.planner.elastic_joint_plans:tracking",
                     "elastic_joint_motor": "cosim.planner.elastic_joint_plans:motor_trajectory",

@@ -2,17 +2,20 @@
 
 A drive (or a controller running every ``every`` communication steps) holds its command over the
 sample; the torque that makes a held command exact on average is the mean of the continuous one
-over the hold. Every planner takes that mean here, by Gauss-Legendre quadrature: ``nodes`` nodes
-on each of ``panels`` equal sub-intervals of the hold.
+over the hold. The planners take that mean here, by Gauss-Legendre quadrature: ``nodes`` nodes on
+each of ``panels`` equal sub-intervals of the hold. (One exception is left: kwon_book's 17-point
+trapezoid, kept until its stored references are re-blessed on purpose; see its
+``_trapezoid_hold_mean``.)
 
 Accuracy: n Gauss-Legendre nodes integrate polynomials of degree <= 2 n - 1 exactly. The planners'
 torques are polynomials in t of degree <= 15 on each hold (the rest-to-rest and flat-output
-profiles of degree 2 r + 1 <= 15 and their derivatives), so the default 8 nodes give their mean to
-rounding; for smooth non-polynomial torques (the elastic-joint inverse dynamics, sin, cos of the
-profile) the error of the 8-node rule is of order (h/2)^16 f^(16) / 16!, far below rounding at
-millisecond holds. A torque known only as samples on a finer grid (a stable inversion) is
-piecewise linear between them: with one panel per fine interval, the panels' edges on its knots,
-one node per panel (the midpoint) is exact for it. The hold h itself comes from the
+profiles of degree 2 r + 1 <= 15 and their derivatives; with the motion's start and end on the
+grid, as in the shipped scenarios, no hold straddles the kinks there), so the default 8 nodes give
+their mean to rounding. For smooth non-polynomial torques (the elastic-joint inverse dynamics, sin
+and cos of the profile) the 8-node rule's error is of order (h/2)^16 max|f^(16)| / 16!, far below
+rounding at millisecond holds. A torque known only as samples on a finer grid (a stable
+inversion) is piecewise linear between them: with one panel per fine interval, the panels' edges
+on its knots, one node per panel (the midpoint) is exact for it. The hold h itself comes from the
 :class:`~cosim.planner.context.Grid` (the controller's rate), never typed by hand.
 """
 
@@ -57,8 +60,8 @@ def hold_means(fun, starts, hold, nodes=GAUSS_NODES, panels=1):
     Examples
     --------
     >>> t = np.array([0.0, 0.5])
-    >>> np.round(hold_means(lambda s: s ** 3, t, 0.5), 12)  # (t + h)^4 - t^4) / (4 h)
-    array([0.03125, 0.53125])
+    >>> np.round(hold_means(lambda s: s ** 3, t, 0.5), 12)  # ((t + h)^4 - t^4) / (4 h)
+    array([0.03125, 0.46875])
     """
     starts = np.asarray(starts, float)
     if not (np.isfinite(hold) and hold > 0):

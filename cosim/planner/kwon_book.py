@@ -14,6 +14,7 @@ from scipy.linalg import expm, solve_discrete_are
 from cosim.errors import PlannerError
 from cosim.planner.flexible_link import fmu_parameters, parameter_array, source_name
 from cosim.planner.rest_tails import default_duration, state_space, with_rest_tails
+from cosim.planner.sampling import hold_means
 from cosim.planner.stable_inversion import InversionResult, InverseSystem, invert_time_domain, truncation_window
 from cosim.scenario_schema import Key
 from cosim.traces.io import to_structured
@@ -180,19 +181,13 @@ def _table_sample(t_fine, values, t_table):
     return np.interp(t_table, t_fine, values, left=values[0], right=values[-1])
 
 
-def _trapezoid_hold_mean(t_fine, values, starts, hold):
-    """17-point trapezoidal mean over [t_k, t_k + hold] of the linear interpolant of the fine samples
-    (0 outside them).
-
-    Not :func:`cosim.planner.sampling.hold_means` yet: the exact mean of the interpolant (one
-    midpoint panel per fine interval) differs from this by 1.5e-4 N m in the holds that contain
-    the window's cuts and the mid-move (3e-5 of the torque's range), which moves controller.tau of
-    kb_inverse_joint_pd and kb_inverse_full_state out of their stored reference tubes (33 x the
-    tube's half-width). Switching needs those references re-blessed on purpose.
-    """
-    grid = np.linspace(0.0, hold, 17)
-    samples = np.interp(starts[:, None] + grid[None], t_fine, values, left=0.0, right=0.0)
-    return np.trapezoid(samples, grid, axis=1) / hold
+def _hold_mean(t_fine, values, starts, hold, h_fine):
+    """The exact mean over [t_k, t_k + hold] of the linear interpolant of the fine samples (0
+    outside them): :func:`~cosim.planner.sampling.hold_means` with one panel per fine interval, so
+    each panel is one piece of the interpolant (the fine grid's knots fall on the table grid)."""
+    panels = max(1, int(round(hold / h_fine)))
+    return hold_means(lambda s: np.interp(s, t_fine, values, left=0.0, right=0.0), starts, hold, nodes=1,
+                      panels=panels)
 
 
 def _references(cfg, arm, profile, t_rel, starts, h, every_h, lead):
@@ -211,7 +206,7 @@ def _references(cfg, arm, profile, t_rel, starts, h, every_h, lead):
     nq = res.q.shape[0]
     x = {f"x_d[{i + 1}]": _table_sample(res.time, np.vstack([res.q, res.dq])[i], t_rel) for i in range(2 * nq)}
     cj = arm["C_joint"]
-    cols = {"tau_d[1]": _trapezoid_hold_mean(res.time, tau, starts, every_h),
+    cols = {"tau_d[1]": _hold_mean(res.time, tau, starts, every_h, h / int(cfg["oversampling"])),
             "theta_d[1]": _table_sample(res.time, cj @ res.q, t_rel),
             "dtheta_d[1]": _table_sample(res.time, cj @ res.dq, t_rel)}
     y, v = profile.derivative(t_rel, 0), profile.derivative(t_rel, 1)

@@ -3,9 +3,8 @@
 A drive (or a controller running every ``every`` communication steps) holds its command over the
 sample; the torque that makes a held command exact on average is the mean of the continuous one
 over the hold. The planners take that mean here, by Gauss-Legendre quadrature: ``nodes`` nodes on
-each of ``panels`` equal sub-intervals of the hold. (One exception is left: kwon_book's 17-point
-trapezoid, kept until its stored references are re-blessed on purpose; see its
-``_trapezoid_hold_mean``.)
+each of ``panels`` equal sub-intervals of the hold. The Kwon-Book planner, whose torque is a
+linear interpolant of fine inversion samples, takes one node per fine interval (exact for it).
 
 Accuracy: n Gauss-Legendre nodes integrate polynomials of degree <= 2 n - 1 exactly. The planners'
 torques are polynomials in t of degree <= 15 on each hold (the rest-to-rest and flat-output

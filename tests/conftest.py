@@ -1,4 +1,5 @@
-"""Shared fixtures: FMUs built fresh from the current sources into a temporary folder."""
+"""Shared fixtures: the library's FMUs (through the FMU resolver), the compiler test models built
+fresh into a temporary folder, and the scenario runs shared by the session (tests/shared_runs.py)."""
 
 import warnings
 from pathlib import Path
@@ -6,40 +7,64 @@ from pathlib import Path
 import pytest
 
 from cosim.compiler import build, default_models
+from cosim.compiler.frontend import flatten_class
+from cosim.compiler.library import parse_library
+from cosim.compiler.model_description import _unit_definitions
 from cosim.errors import InitializationWarning, UnitWarning
+from cosim.fmus import FMUS, model_fmu
+
+from shared_runs import ScenarioRuns
 
 TESTS = Path(__file__).resolve().parent
 TEST_LIBRARY = TESTS / "modelica"
 
 
 @pytest.fixture(scope="session")
-def library_fmus(tmp_path_factory):
-    """Every model of the FlexArms library, built by the embedded compiler: {class name: path}."""
-    out = tmp_path_factory.mktemp("fmus")
-    names = default_models()
+def library_fmus():
+    """Every model of the FlexArms library as an FMU of fmus/: {class name: path}.
+
+    Through the FMU resolver (:func:`cosim.fmus.model_fmu`), as the runner and the planners get
+    them: an FMU is built when missing and rebuilt when it no longer matches its Modelica source
+    or the compiler, so these are the current sources' FMUs, and the library is built once for
+    the session (and not at all when ``make fmus`` left them up to date) instead of once more
+    into a temporary folder."""
+    return {name: model_fmu(name, FMUS) for name in default_models()}
+
+
+@pytest.fixture(scope="session")
+def _library_front_end_warnings():
+    """The warnings that building every library class gives before any C is compiled, whether
+    the FMUs are built now or not: flattening (InitializationWarning) and the unit definitions
+    of the model description (UnitWarning, from the same call on the flattened variables)."""
+    tree = parse_library()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", InitializationWarning)
         warnings.simplefilter("always", UnitWarning)
-        fmus = dict(zip(names, build(names, out_dir=out)))
-    LIBRARY_WARNINGS.extend(str(w.message) for w in caught if issubclass(w.category, InitializationWarning))
-    UNIT_WARNINGS.extend(str(w.message) for w in caught if issubclass(w.category, UnitWarning))
-    return fmus
-
-
-LIBRARY_WARNINGS = []  # InitializationWarning messages of the library build (library_fmus)
-UNIT_WARNINGS = []  # UnitWarning messages of the same build (a unit without BaseUnit)
+        for name in default_models():
+            _unit_definitions(flatten_class(tree, name).real_variables())
+    return caught
 
 
 @pytest.fixture(scope="session")
-def library_warnings(library_fmus):
-    """The InitializationWarning messages that building the library gave."""
-    return list(LIBRARY_WARNINGS)
+def library_warnings(_library_front_end_warnings):
+    """The InitializationWarning messages of the library's classes."""
+    return [str(w.message) for w in _library_front_end_warnings if issubclass(w.category, InitializationWarning)]
 
 
 @pytest.fixture(scope="session")
-def library_unit_warnings(library_fmus):
-    """The UnitWarning messages that building the library gave."""
-    return list(UNIT_WARNINGS)
+def library_unit_warnings(_library_front_end_warnings):
+    """The UnitWarning messages of the library's classes (a unit without BaseUnit)."""
+    return [str(w.message) for w in _library_front_end_warnings if issubclass(w.category, UnitWarning)]
+
+
+@pytest.fixture(scope="session")
+def scenario_runs(tmp_path_factory):
+    """Scenario runs and plans made once per session (:class:`shared_runs.ScenarioRuns`): tests
+    that only read a run's results share it; one that writes takes ``scenario_runs.copy``. At the
+    end of the session, every shared folder is checked unchanged."""
+    runs = ScenarioRuns(tmp_path_factory.mktemp("shared_runs"))
+    yield runs
+    runs.check_all()
 
 
 @pytest.fixture(scope="session")
@@ -48,6 +73,15 @@ def test_fmus(tmp_path_factory):
     out = tmp_path_factory.mktemp("test_fmus")
     names = ["CompilerTests.MassMatrix", "CompilerTests.NonlinearBlock"]
     return dict(zip(names, build(names, out_dir=out, roots=[TEST_LIBRARY / "CompilerTests"])))
+
+
+@pytest.fixture(scope="session")
+def blow_up_fmu(tmp_path_factory):
+    """tests/modelica/CompilerTests/BlowUp.mo (x' = x^2, x(0) = 1: finite escape at t = 1, so the
+    FMU fails between 0.99 and 1.02 s), built once for the master's and the runner's failure tests."""
+    (path,) = build(["CompilerTests.BlowUp"], out_dir=tmp_path_factory.mktemp("blow"),
+                    roots=[TEST_LIBRARY / "CompilerTests"])
+    return path
 
 
 @pytest.fixture(scope="session")

@@ -32,11 +32,11 @@ def monolithic(table, stop, h, kp=KP, kd=KD, delay=0):
     return x
 
 
-@pytest.fixture(scope="module")
-def ej1(tmp_path_factory):
-    out = tmp_path_factory.mktemp("results")
-    metrics = run_scenario("ej1_tracking", results=out)
-    return out / "ej1_tracking", metrics
+@pytest.fixture()
+def ej1(scenario_runs):
+    """The session's run of ej1_tracking: (results folder, read only; metrics)."""
+    metrics, folder = scenario_runs.get("ej1_tracking")
+    return folder, metrics
 
 
 def test_cosimulation_matches_monolithic_scipy(ej1):
@@ -67,11 +67,11 @@ def test_feedforward_tracks_and_pd_alone_does_not(ej1):
     assert saved["peak_torque"] > PLANT["m"] * PLANT["g0"] * PLANT["d"]
 
 
-def test_compare_passes_unperturbed_and_fails_with_kp_off_by_5_percent(ej1, tmp_path):
-    folder, _ = ej1
+def test_compare_passes_unperturbed_and_fails_with_kp_off_by_5_percent(scenario_runs, tmp_path):
     reference = REFERENCES / "ej1_tracking.csv"
     before = reference.read_bytes()
-    passed, _ = compare_scenario("ej1_tracking", results=folder.parent)
+    nominal = scenario_runs.copy("ej1_tracking", tmp_path / "nominal").folder  # compare writes compare.png
+    passed, _ = compare_scenario("ej1_tracking", results=nominal.parent)
     assert passed
     run_scenario("ej1_tracking", results=tmp_path, overrides={"components.controller.parameters.Kp": KP * 1.05})
     passed, reports = compare_scenario("ej1_tracking", results=tmp_path)

@@ -9,7 +9,7 @@ from cosim.errors import PlannerError
 from cosim.planner.elastic_joint import Inversion, load_arm
 from cosim.planner.elastic_joint_plans import check_equilibrium, equilibrium
 from cosim.planner.profiles import MultiJoint, RestToRest, StateToState
-from cosim.runner import planner_context, run_scenario
+from cosim.runner import planner_context
 from cosim.scenario import load_scenario
 from cosim.traces.io import read_csv
 from cosim.traces.metrics import max_tracking_error, tracking_error
@@ -81,9 +81,11 @@ def test_planner_matches_finite_difference_inversion(model, mode, theta_fun):
 
 
 @pytest.fixture(scope="module")
-def ej2(tmp_path_factory):
+def ej2(scenario_runs, tmp_path_factory):
+    """The session's runs of ej2_tracking and ej2full_tracking, copied into one results folder
+    (the comparison report writes its table there)."""
     out = tmp_path_factory.mktemp("ej2")
-    return out, {name: run_scenario(name, results=out) for name in ("ej2_tracking", "ej2full_tracking")}
+    return out, {name: scenario_runs.copy(name, out).metrics for name in ("ej2_tracking", "ej2full_tracking")}
 
 
 def test_open_loop_feedforward_on_the_plant_fmus(ej2):
@@ -120,9 +122,9 @@ def test_error_from_an_offset_start_decays(ej2):
     assert all(b < a for a, b in zip(peaks, peaks[1:]))
 
 
-def test_rest_to_rest_between_equilibria(tmp_path):
-    metrics = run_scenario("ej2_rest_to_rest", results=tmp_path)
-    r = read_csv(tmp_path / "ej2_rest_to_rest" / "result.csv")
+def test_rest_to_rest_between_equilibria(scenario_runs):
+    metrics, folder = scenario_runs.get("ej2_rest_to_rest")
+    r = read_csv(folder / "result.csv")
     scenario = load_scenario("ej2_rest_to_rest")
     q1 = np.array(scenario["planner"]["q1"])
     final_err = np.abs([r["plant.q[1]"][-1] - q1[0], r["plant.q[2]"][-1] - q1[1]])
@@ -131,7 +133,7 @@ def test_rest_to_rest_between_equilibria(tmp_path):
     arm = load_arm("FlexArms.ElasticJoint.TwoLinkPlanar")
     prof = MultiJoint([RestToRest(a, b, 1.2, 4) for a, b in zip(scenario["planner"]["q0"], q1)])
     ends = Inversion(arm).evaluate(prof, [0.0, 1.2])
-    table = read_csv(tmp_path / "ej2_rest_to_rest" / "feedforward.csv")
+    table = read_csv(folder / "feedforward.csv")
     after = table["time"] >= 1.2
     for k, q_e in enumerate((np.array(scenario["planner"]["q0"]), q1)):
         _, _, g = two_link_terms(P, q_e, np.zeros(2))  # independent g(q_e)
@@ -143,9 +145,8 @@ def test_rest_to_rest_between_equilibria(tmp_path):
     assert metrics["complete"]
 
 
-def test_motor_trajectory_task(tmp_path):
-    run_scenario("ej1_motor_trajectory", results=tmp_path)
-    r = read_csv(tmp_path / "ej1_motor_trajectory" / "result.csv")
+def test_motor_trajectory_task(scenario_runs):
+    r = read_csv(scenario_runs.get("ej1_motor_trajectory").folder / "result.csv")
     # the motor follows theta_d; the link follows the planner's forward-integrated q_d
     assert max_tracking_error(r, ["plant.theta"], ["feedforward.theta_d[1]"]) < 1e-4
     assert max_tracking_error(r, ["plant.q"], ["feedforward.q_d[1]"]) < 1e-4

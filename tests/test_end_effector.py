@@ -234,10 +234,10 @@ def test_window_start_state_is_rest(solution):
 # ---- the scenario on the plant FMU through the master ----------------------------------------
 
 @pytest.fixture(scope="module")
-def runs(tmp_path_factory):
+def runs(scenario_runs, tmp_path_factory):
+    """The session's run of flexarm_end_effector, copied (the report and plots write beside it)."""
     out = tmp_path_factory.mktemp("flexarm")
-    metrics = run_scenario("flexarm_end_effector", results=out)
-    folder = out / "flexarm_end_effector"
+    metrics, folder = scenario_runs.copy("flexarm_end_effector", out)
     data = {None: read_csv(folder / "result.csv")}
     data.update({v: read_csv(folder / v / "result.csv") for v in metrics["variants"]})
     return metrics, data, out

@@ -17,7 +17,7 @@ from cosim.exchange.ssp_run import run_ssp, simulate_ssp
 from cosim.exchange.table_fmu import build_table_fmu
 from cosim.fmus import FMUS, fmu_path
 from cosim.master import simulate
-from cosim.runner import _system, plan_run
+from cosim.runner import _system
 from cosim.scenario import Scenario, load_scenario, scenario_names
 from cosim.traces.io import read_csv, to_structured
 
@@ -31,10 +31,18 @@ ROUND_TRIP = ["ej1_tracking", "fl1_rest_to_rest", "kb_step_pd", "kb_inverse_open
 
 
 @pytest.fixture(scope="module")
-def exported(tmp_path_factory):
-    """Every shipped scenario exported once."""
+def exported(tmp_path_factory, scenario_runs):
+    """Every shipped scenario exported once. The export's planner call gets the session's plan of
+    the scenario (:meth:`shared_runs.ScenarioRuns.plan`, the same function's result, made once)."""
     folder = tmp_path_factory.mktemp("ssp")
-    return {name: export_ssp(name, folder / f"{name}.ssp") for name in SCENARIOS}
+
+    def shared_plan(scenario, fmu_dir=FMUS):
+        assert Path(fmu_dir) == FMUS and scenario.name in SCENARIOS, (scenario.name, fmu_dir)
+        return scenario_runs.plan(scenario.name)
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr("cosim.exchange.ssp_export.plan_run", shared_plan)
+        return {name: export_ssp(name, folder / f"{name}.ssp") for name in SCENARIOS}
 
 
 @pytest.fixture(scope="module")
@@ -158,8 +166,8 @@ def test_libcosim_applies_parameters_but_not_start_values_of_states(tmp_path):
     assert np.max(np.abs(runs["soft"][0] - runs["stiff"][0])) > 1e-4  # K = 40 acted in libcosim
 
 
-def _scenario_trace(name):
-    scenario, table = plan_run(load_scenario(name), FMUS)
+def _scenario_trace(name, plan):
+    scenario, table = plan
     sim = scenario["simulation"]
     with _system(scenario, table, FMUS) as system:
         run = simulate(system, sim.get("start", 0.0), sim["stop"], sim["step"], sim.get("algorithm", "gauss-seidel"),
@@ -169,11 +177,11 @@ def _scenario_trace(name):
 
 
 @pytest.mark.parametrize("name", ROUND_TRIP)
-def test_round_trip_gives_the_scenario_trace_bit_for_bit(exported, tmp_path, name):
+def test_round_trip_gives_the_scenario_trace_bit_for_bit(exported, scenario_runs, tmp_path, name):
     metrics = run_ssp(exported[name], results=tmp_path)
     assert metrics["complete"]
     trace = read_csv(tmp_path / name / "result.csv")  # 17 significant digits: exact doubles
-    own = _scenario_trace(name)
+    own = _scenario_trace(name, scenario_runs.plan(name))
     assert trace.dtype.names == own.dtype.names
     for sig in own.dtype.names:
         np.testing.assert_array_equal(trace[sig], own[sig], err_msg=f"{name}: {sig}")

@@ -113,9 +113,9 @@ def test_state_to_state_from_any_state(deluca):
     np.testing.assert_allclose(sol.y[:, -1], x1, atol=1e-7)  # states ~1e-2..1: ODE tolerance level
 
 
-def test_fl1_scenario_open_loop_and_pd(tmp_path):
-    metrics = run_scenario("fl1_rest_to_rest", results=tmp_path)
-    d = read_csv(tmp_path / "fl1_rest_to_rest" / "result.csv")
+def test_fl1_scenario_open_loop_and_pd(scenario_runs):
+    metrics, folder = scenario_runs.get("fl1_rest_to_rest")
+    d = read_csv(folder / "result.csv")
     t = d["time"]
     ratios = [np.ptp(d[f"plant.delta[{i}]"][t >= 2]) / np.abs(d[f"plant.delta[{i}]"][t <= 2]).max() for i in (1, 2, 3)]
     print(f"fl1_rest_to_rest open loop: residual p-p / peak per mode {np.array(ratios)}; "
@@ -297,10 +297,9 @@ def test_scenario_gains_and_damping_come_from_the_model(kb2):
 
 
 @pytest.fixture(scope="module")
-def open_loop(tmp_path_factory):
-    """kb_inverse_open_loop and its variants, run once: (metrics, results folder)."""
-    out = tmp_path_factory.mktemp("open_loop")
-    return run_scenario("kb_inverse_open_loop", results=out), out / "kb_inverse_open_loop"
+def open_loop(scenario_runs):
+    """kb_inverse_open_loop and its variants, the session's run: (metrics, results folder)."""
+    return tuple(scenario_runs.get("kb_inverse_open_loop"))
 
 
 def test_kb_inverse_open_loop(open_loop):
@@ -311,9 +310,11 @@ def test_kb_inverse_open_loop(open_loop):
 
 
 @pytest.fixture(scope="module")
-def fig10(tmp_path_factory):
-    out = tmp_path_factory.mktemp("fig10")
-    return fig10_rows(out, run=True), out
+def fig10(scenario_runs):
+    """The four cases' rows as the report reads them from the session's runs (metrics.json)."""
+    folders = {scenario_runs.get(name).folder.parent for name in FIG10_CASES.values()}
+    (out,) = folders  # plain runs share one results folder
+    return fig10_rows(out, run=False), out
 
 
 def test_fig10_inverse_cases_beat_step_and_nominal(fig10):

@@ -2,6 +2,7 @@
 changed since it was built, and says so."""
 
 import shutil
+from pathlib import Path
 
 import pytest
 from fmpy import read_model_description
@@ -26,6 +27,21 @@ def library(tmp_path):
     return root
 
 
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    """OneLink built once from an unchanged copy of the library, for the tests that start from an
+    up-to-date FMU (the record's library digest names files relative to their root, so the FMU is
+    up to date for every unchanged copy)."""
+    root = tmp_path_factory.mktemp("built")
+    shutil.copytree(DEFAULT_LIBRARY, root / "lib")
+    return model_fmu(ONE_LINK, root / "fmus", roots=[root / "lib"])
+
+
+def _up_to_date(built, fmus):
+    fmus.mkdir()
+    return Path(shutil.copy2(built, fmus / built.name))
+
+
 def _edit(path, old, new):
     text = path.read_text()
     assert old in text
@@ -44,9 +60,10 @@ def test_an_edited_parameter_rebuilds_the_fmu(library, tmp_path, capsys):
     assert _start(path, "K") == 50.0
 
 
-def test_an_edit_elsewhere_in_the_library_does_not_rebuild(library, tmp_path, capsys):
+def test_an_edit_elsewhere_in_the_library_does_not_rebuild(library, built, tmp_path, capsys):
     fmus = tmp_path / "fmus"
-    path = model_fmu(ONE_LINK, fmus, roots=[library])
+    path = _up_to_date(built, fmus)
+    assert model_fmu(ONE_LINK, fmus, roots=[library]) == path and capsys.readouterr().err == ""
     built = path.stat().st_mtime_ns
     (library / "FlexArms" / "Control" / "MotorPD.mo").write_text(
         (library / "FlexArms" / "Control" / "MotorPD.mo").read_text() + "// a comment\n")
@@ -57,9 +74,9 @@ def test_an_edit_elsewhere_in_the_library_does_not_rebuild(library, tmp_path, ca
     assert path.stat().st_mtime_ns != built and _start(path, "K") == 100.0
 
 
-def test_a_changed_compiler_or_a_foreign_fmu_rebuilds(library, tmp_path, capsys, monkeypatch):
+def test_a_changed_compiler_or_a_foreign_fmu_rebuilds(library, built, tmp_path, capsys, monkeypatch):
     fmus = tmp_path / "fmus"
-    path = model_fmu(ONE_LINK, fmus, roots=[library])
+    path = _up_to_date(built, fmus)
     monkeypatch.setattr(provenance, "compiler_digest", lambda: "another compiler")
     capsys.readouterr()
     model_fmu(ONE_LINK, fmus, roots=[library])

@@ -214,12 +214,10 @@ CONTROLLER = "FlexArms.Control.HybridPlanarLinearizing"
 
 
 @pytest.fixture(scope="module")
-def hybrid(tmp_path_factory):
-    from cosim.runner import run_scenario
-
-    results = tmp_path_factory.mktemp("hybrid")
-    metrics = run_scenario("hybrid_linearizing", results=results)
-    return results / "hybrid_linearizing", metrics
+def hybrid(scenario_runs):
+    """The session's run of hybrid_linearizing: (results folder, read only; metrics)."""
+    metrics, folder = scenario_runs.get("hybrid_linearizing")
+    return folder, metrics
 
 
 def test_controller_fmu_passes_fmpy_validation():

@@ -1,13 +1,11 @@
 """Master features (multi-rate, time grid, recorder files) and its error handling (SSP: tests/test_exchange_ssp.py)."""
 
 import zipfile
-from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from cosim.compiler import build
 from cosim.errors import ArchiveError, TableError, WiringError
 from cosim.master import System, simulate
 from cosim.master.algorithm import time_grid
@@ -20,7 +18,6 @@ from cosim.traces.io import read_csv
 
 from test_accuracy import one_link_rhs
 
-TEST_LIBRARY = Path(__file__).resolve().parent / "modelica" / "CompilerTests"
 LOOP = ["plant.theta -> controller.theta[1]", "plant.dtheta -> controller.dtheta[1]",
         "controller.tau[1] -> plant.tau", "ref.theta_d -> controller.theta_d[1]"]
 
@@ -101,9 +98,8 @@ def test_table_with_non_increasing_time_or_nan(tmp_path):
     assert str(info.value) == f"{nan}: column 'u' is NaN or Inf in row 2"
 
 
-def test_fmu_error_mid_run_stops_and_keeps_results(tmp_path):
-    (blow,) = build(["CompilerTests.BlowUp"], out_dir=tmp_path, roots=[TEST_LIBRARY])
-    with System([Component("blow", str(blow))]) as system:
+def test_fmu_error_mid_run_stops_and_keeps_results(blow_up_fmu):
+    with System([Component("blow", str(blow_up_fmu))]) as system:
         run = simulate(system, 0.0, 2.0, 0.03)  # x = 1/(1 - t): the pole lies inside [0.99, 1.02]
     assert not run.complete
     # the step across the pole cannot be completed: fmi2Discard (the FMU keeps its last good state)

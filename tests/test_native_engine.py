@@ -9,13 +9,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cosim.compiler import build
 from cosim.errors import ResultTooLargeError, ScenarioError, UnsupportedFmuError
 from cosim.master import System, simulate
 from cosim.master import native, recording
 from cosim.master.system import Component
 from cosim.master.table import TableSource
-from cosim.runner import _system, plan_run
+from cosim.runner import _system
 from cosim.scenario import load_scenario, scenario_names
 from cosim.traces.dymola_mat import write_dymola_mat
 from cosim.traces.io import to_structured, write_csv
@@ -45,14 +44,15 @@ def _both(make_system, *args, **kwargs):
 
 
 @pytest.fixture(scope="module")
-def scenario_runs(library_fmus):
-    """Each shipped scenario's main run with both engines, run once for the module."""
+def both_engines(library_fmus, scenario_runs):
+    """Each shipped scenario's main run with both engines (on the session's plan), run once for
+    the module."""
     fmu_dir = Path(next(iter(library_fmus.values()))).parent
     cache = {}
 
     def get(name):
         if name not in cache:
-            scenario, table = plan_run(load_scenario(name), fmu_dir)
+            scenario, table = scenario_runs.plan(name)
             sim = scenario["simulation"]
             cache[name] = _both(lambda: _system(scenario, table, fmu_dir), sim.get("start", 0.0), sim["stop"],
                                 sim["step"], sim.get("algorithm", "gauss-seidel"))
@@ -62,17 +62,17 @@ def scenario_runs(library_fmus):
 
 
 @pytest.mark.parametrize("name", scenario_names())
-def test_every_shipped_scenario_gives_the_same_trace_with_both_engines(scenario_runs, name):
-    python, nat = scenario_runs(name)
+def test_every_shipped_scenario_gives_the_same_trace_with_both_engines(both_engines, name):
+    python, nat = both_engines(name)
     assert nat.engine == "native" and nat.engine_note is None
     assert python.complete and len(python.data) > 1000
     _same(python, nat)
 
 
-def test_output_interval_keeps_every_mth_row_and_the_last(scenario_runs, library_fmus):
-    full, _ = scenario_runs("kb_inverse_joint_pd")  # 3000 steps, the controller every 10
+def test_output_interval_keeps_every_mth_row_and_the_last(both_engines, scenario_runs, library_fmus):
+    full, _ = both_engines("kb_inverse_joint_pd")  # 3000 steps, the controller every 10
     fmu_dir = Path(next(iter(library_fmus.values()))).parent
-    scenario, table = plan_run(load_scenario("kb_inverse_joint_pd"), fmu_dir)
+    scenario, table = scenario_runs.plan("kb_inverse_joint_pd")
     sim = scenario["simulation"]
     python, nat = _both(lambda: _system(scenario, table, fmu_dir), 0.0, sim["stop"], sim["step"],
                         output_interval=7)
@@ -82,23 +82,22 @@ def test_output_interval_keeps_every_mth_row_and_the_last(scenario_runs, library
         np.testing.assert_array_equal(nat.data[name], full.data[name][rows], err_msg=name)
 
 
-def test_chunks_of_rows_and_of_wall_time_change_nothing(scenario_runs, library_fmus, monkeypatch):
-    python, _ = scenario_runs("ej1_tracking")
+def test_chunks_of_rows_and_of_wall_time_change_nothing(both_engines, scenario_runs, library_fmus, monkeypatch):
+    python, _ = both_engines("ej1_tracking")
     monkeypatch.setattr(recording, "CHUNK_BYTES", 1)  # a row buffer of 64 rows
     monkeypatch.setattr(native, "BUDGET_S", 0.0)  # back to Python after every step
     updates = []
     monkeypatch.setattr("cosim.master.algorithm._Progress.update", lambda self, t: updates.append(t))
     fmu_dir = Path(next(iter(library_fmus.values()))).parent
-    scenario, table = plan_run(load_scenario("ej1_tracking"), fmu_dir)
+    scenario, table = scenario_runs.plan("ej1_tracking")
     with _system(scenario, table, fmu_dir) as system:
         nat = simulate(system, 0.0, 1.5, 1e-3, progress=False)
     _same(python, nat)
     assert len(set(updates)) == 1500 and updates == sorted(updates) and updates[-1] == 1.5
 
 
-def test_a_discarded_step_comes_back_with_the_fmu_and_the_step(tmp_path):
-    (blow,) = build(["CompilerTests.BlowUp"], out_dir=tmp_path, roots=[TESTS / "modelica" / "CompilerTests"])
-    python, nat = _both(lambda: System([Component("blow", str(blow))]), 0.0, 2.0, 0.03)
+def test_a_discarded_step_comes_back_with_the_fmu_and_the_step(blow_up_fmu):
+    python, nat = _both(lambda: System([Component("blow", str(blow_up_fmu))]), 0.0, 2.0, 0.03)
     assert nat.engine == "native" and not nat.complete
     assert "FMU 'blow' returned fmi2Discard from fmi2DoStep at t = 0.99" in nat.error
     assert "fmi2Terminated = False" in nat.error  # asked by Python after the engine returned

@@ -2,14 +2,14 @@
 
 import pytest
 
-from cosim.runner import REFERENCES, compare_scenario, run_scenario
+from cosim.runner import REFERENCES, compare_scenario
 from cosim.scenario import scenario_names
 
 
 @pytest.mark.parametrize("name", scenario_names())
-def test_scenario_matches_reference(name, tmp_path):
+def test_scenario_matches_reference(name, scenario_runs, tmp_path):
     assert (REFERENCES / f"{name}.csv").is_file(), f"no reference for {name}: bless it with make bless SCENARIO={name}"
-    metrics = run_scenario(name, results=tmp_path)
+    metrics, _ = scenario_runs.copy(name, tmp_path)  # the session's run (a copy: compare writes compare.png)
     assert metrics.get("complete", True)
     passed, reports = compare_scenario(name, results=tmp_path)
     failed = [f"{r.name} (max {r.max_outside:.3g} outside)" for r in reports if not r.passed]

@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from cosim.cli import main
-from cosim.compiler import build
 from cosim.errors import ScenarioError, UnsupportedFmuError
 from cosim.master import System
 from cosim.master.system import Component
@@ -17,9 +16,6 @@ from cosim.runner import run_scenario
 from cosim.scenario import load_scenario
 from cosim.traces.io import read_csv
 
-from conftest import TEST_LIBRARY as _TESTS_MODELICA
-
-TEST_LIBRARY = _TESTS_MODELICA / "CompilerTests"
 
 SCENARIO = """
 connections = []
@@ -39,10 +35,9 @@ interpolation = "hold"
 
 
 @pytest.fixture(scope="module")
-def blow_fmu(tmp_path_factory):
+def blow_fmu(blow_up_fmu):
     """x' = x^2, x(0) = 1: finite escape at t = 1, so the FMU fails between 0.99 and 1.02 s."""
-    (path,) = build(["CompilerTests.BlowUp"], out_dir=tmp_path_factory.mktemp("blow"), roots=[TEST_LIBRARY])
-    return path
+    return blow_up_fmu
 
 
 @pytest.fixture

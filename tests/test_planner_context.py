@@ -63,7 +63,7 @@ def test_grid_starts_at_the_start_and_holds_for_the_controller_sample():
     np.testing.assert_allclose(grid.sample_starts(grid.times(base=True)[:12]), [0.2] * 10 + [0.21] * 2)
 
 
-def test_a_run_from_start_0_2_is_the_run_from_0_shifted(tmp_path):
+def test_a_run_from_start_0_2_is_the_run_from_0_shifted(scenario_runs, tmp_path):
     """ej1_tracking from 0.2 s to 1.7 s: the table starts at 0.2 s on the 1 ms grid and the move
     starts with the run, so the trace is the one from 0 s, 0.2 s later (to rounding: the same
     fixed-step integration at shifted times; measured 8e-15 rad, the torques 1.3e-12 N m: the
@@ -73,12 +73,11 @@ def test_a_run_from_start_0_2_is_the_run_from_0_shifted(tmp_path):
     table = plan_scenario(shifted)
     assert table["time"][0] == 0.2 and table["time"][-1] == pytest.approx(1.7, abs=1e-12)
     np.testing.assert_allclose(np.diff(table["time"]), 1e-3, rtol=1e-9)
-    base = plan_scenario(load_scenario("ej1_tracking"))
+    _, base = scenario_runs.plan("ej1_tracking")  # the session's plan and run from 0 s
     np.testing.assert_allclose(table["tau_d[1]"], base["tau_d[1]"], rtol=0, atol=1e-10)
-    m0 = run_scenario("ej1_tracking", results=tmp_path / "a")
-    m1 = run_scenario("ej1_tracking", results=tmp_path / "b", overrides={"simulation.start": 0.2,
-                                                                         "simulation.stop": 1.7})
-    a, b = (read_csv(tmp_path / x / "ej1_tracking" / "result.csv") for x in "ab")
+    m0, folder = scenario_runs.get("ej1_tracking")
+    m1 = run_scenario("ej1_tracking", results=tmp_path, overrides={"simulation.start": 0.2, "simulation.stop": 1.7})
+    a, b = read_csv(folder / "result.csv"), read_csv(tmp_path / "ej1_tracking" / "result.csv")
     np.testing.assert_allclose(b["time"] - 0.2, a["time"], atol=1e-12)
     for signal in ("plant.q", "plant.theta"):
         np.testing.assert_allclose(b[signal], a[signal], rtol=0, atol=1e-12, err_msg=signal)

@@ -100,3 +100,30 @@ def test_a_stale_fmu_is_rebuilt_before_a_run(library, tmp_path, capsys):
     assert f"rebuilding {stale}: its Modelica source changed" in capsys.readouterr().err
     assert _start(stale, "K") == 100.0
     assert metrics["max_tracking_error"] < 1e-5
+
+
+def test_the_parsed_library_is_shared_until_a_file_changes_and_nobody_changes_it(library, tmp_path):
+    """parse_library caches the tree by the files' bytes: the same object while nothing changes,
+    a new one after an edit that keeps the file's size (K = 100 -> K = 50.); flattening every
+    class of the library and building one FMU from it leave the shared tree as it was."""
+    import pickle
+
+    from cosim.compiler import default_models
+    from cosim.compiler.frontend import flatten_class
+    from cosim.compiler.library import parse_library
+
+    tree = parse_library([library])
+    assert parse_library([library]) is tree
+    before = pickle.dumps(tree, protocol=4)
+    for name in default_models():
+        flatten_class(tree, name)
+    build([ONE_LINK], out_dir=tmp_path / "fmus", roots=[library])
+    assert parse_library([library]) is tree and pickle.dumps(tree, protocol=4) == before
+    source = library / "FlexArms" / "ElasticJoint" / "OneLink.mo"
+    size = source.stat().st_size
+    _edit(source, "K = 100", "K = 50.")
+    assert source.stat().st_size == size
+    edited = parse_library([library])
+    assert edited is not tree
+    k = edited.classes["FlexArms"].classes["ElasticJoint"].classes["OneLink"].symbols["K"]
+    assert "50.0" in str(k.class_modification) and "100" not in str(k.class_modification)

@@ -6,8 +6,10 @@ shipped FlexArms library. A file that does not parse is set aside (``tree.broken
 a build that needs a class it defines (:func:`find_class` raises its syntax error then).
 """
 
+import collections
 import contextlib
 import difflib
+import hashlib
 import os
 import re
 from pathlib import Path
@@ -69,8 +71,25 @@ def _mo_files(roots):
             yield from sorted(root.rglob("*.mo"))
 
 
+_PARSED = collections.OrderedDict()  # (roots, sources digest) -> tree, the newest last
+_PARSED_KEEP = 8  # trees kept (a library tree is ~1 MB; a test session uses a few roots)
+
+
+def _sources_key(roots, files):
+    """What a parsed tree depends on: the roots searched and every file's path and bytes."""
+    digest = hashlib.sha256()
+    for path in files:
+        digest.update(str(Path(path).resolve()).encode() + b"\0" + Path(path).read_bytes() + b"\0")
+    return tuple(str(Path(r).resolve()) for r in roots), digest.hexdigest()
+
+
 def parse_library(roots=None):
-    """Parse every Modelica file below ``roots`` into one pymoca tree.
+    """Parse every Modelica file below ``roots`` into one pymoca tree, once per content.
+
+    The tree is cached by the roots and the bytes of every file (an edited file, however small
+    the edit, parses again; the check reads the files, ~1 ms for the shipped library, against
+    ~0.2 s for parsing it). Callers share the tree and must not change it: flattening and
+    building leave it as it was (``tests/test_fmu_resolver.py`` checks it).
 
     Parameters
     ----------
@@ -87,11 +106,25 @@ def parse_library(roots=None):
         ``(class name or None, ModelicaSyntaxError)`` of the files that do not parse (with file,
         line and column), or whose ``end`` names another class than the one it closes.
     """
+    roots = library_roots() if roots is None else roots
+    files = list(_mo_files(roots))
+    key = _sources_key(roots, files)
+    if key in _PARSED:
+        _PARSED.move_to_end(key)
+        return _PARSED[key]
+    tree = _parse_files(roots, files)
+    _PARSED[key] = tree
+    while len(_PARSED) > _PARSED_KEEP:
+        _PARSED.popitem(last=False)
+    return tree
+
+
+def _parse_files(roots, files):
+    """One pymoca tree of ``files`` (see :func:`parse_library`)."""
     tree = ast.Tree()
     tree.source_spans, tree.broken = {}, []
-    roots = library_roots() if roots is None else roots
     tree.library_roots = tuple(Path(r) for r in roots)
-    for path in _mo_files(roots):
+    for path in files:
         try:
             spans = class_spans(path)
             parsed = pm_parser.parse_file(path)

@@ -5,7 +5,9 @@ from pathlib import Path
 
 import casadi as ca
 
+from cosim.compiler.chain import chain_header, chain_source
 from cosim.compiler.driver import driver_header, driver_source
+from cosim.compiler.split import split_function
 from cosim.generated_text import format_exact
 
 __all__ = ["model_functions", "write_functions", "write_config", "DEFAULT_TOLERANCE", "NL_RESIDUAL_TOL"]
@@ -13,6 +15,7 @@ __all__ = ["model_functions", "write_functions", "write_config", "DEFAULT_TOLERA
 DEFAULT_TOLERANCE = 1e-8
 NL_RESIDUAL_TOL = 1e-8
 FWD_O0_BYTES = 150_000
+PART_OPS = 1_000  # see _parts; measured in bench/run.py
 
 
 def model_functions(flat, explicit):
@@ -100,27 +103,56 @@ static const char *const RES_BLOCK_TEXT[] = {{{", ".join(_c_string(t) for t in l
 """
 
 
-def write_functions(flat, explicit, directory, staged=None):
+def write_functions(flat, explicit, directory, staged=None, ready=None):
     """Generate the model's C into ``directory``; return {C file: gcc optimisation flag}.
 
-    Without numeric linear blocks: ``model_funcs.c/.h`` (CasADi: ``m_init``, ``m_ode``) and
-    ``model_fwd.c/.h`` (``m_fwd``, at -O0 when above FWD_O0_BYTES: directional derivatives are
-    not on the stepping path, and gcc -O2 takes seconds on a large forward sweep). With them
-    (``staged``, a :class:`cosim.compiler.staging.Staged`): the stage functions in
+    Without numeric linear blocks: ``model_fwd.c/.h`` (CasADi: ``m_fwd``, at -O0 when above
+    FWD_O0_BYTES: directional derivatives are not on the stepping path, and gcc -O2 takes seconds
+    on a large forward sweep) and ``model_funcs.c/.h`` (``m_init``, ``m_ode``); when the explicit
+    model is large (see :func:`_parts`), ``m_ode`` is ``model_ode.c`` (:mod:`cosim.compiler.chain`)
+    around the parts ``model_part<k>.c``, so that gcc compiles them on several cores. With numeric
+    linear blocks (``staged``, a :class:`cosim.compiler.staging.Staged`): the stage functions in
     ``model_cas.c/.h`` (CasADi) and the driver ``model_funcs.c/.h`` (the dense LU is a wrapper source).
+
+    ``ready(path, level)``, if given, is called for each C file as soon as it and the headers
+    it includes are written (the build starts compiling it while the rest is generated).
     """
     directory = Path(directory)
+    ready = ready or (lambda path, level: None)
     if staged is None:
-        funs = model_functions(flat, explicit)
-        for name, keys in (("model_funcs", ("m_init", "m_ode")), ("model_fwd", ("m_fwd",))):
-            cg = ca.CodeGenerator(name + ".c", {"with_header": True})
-            for key in keys:
-                cg.add(funs[key])
-            cg.generate(str(directory) + "/")
-        header = directory / "model_funcs.h"
-        header.write_text(header.read_text() + '\n#include "model_fwd.h"\n')
-        big = (directory / "model_fwd.c").stat().st_size > FWD_O0_BYTES
-        return {directory / "model_funcs.c": "-O2", directory / "model_fwd.c": "-O0" if big else "-O2"}
+        return _write_explicit(flat, explicit, directory, ready)
+    files = _write_staged(flat, staged, directory)
+    for path, level in files.items():
+        ready(path, level)
+    return files
+
+
+def _write_explicit(flat, explicit, directory, ready):
+    funs = model_functions(flat, explicit)
+    files = {}
+
+    def done(path, level):
+        files[path] = level
+        ready(path, level)
+
+    _generate(directory, "model_fwd", [funs["m_fwd"]])
+    done(directory / "model_fwd.c", "-O0" if (directory / "model_fwd.c").stat().st_size > FWD_O0_BYTES else "-O2")
+    parts = _parts(flat, explicit)
+    for k, part in enumerate(parts or ()):
+        _generate(directory, f"model_part{k}", [part.fun])
+        done(directory / f"model_part{k}.c", "-O2")
+    _generate(directory, "model_funcs", [funs["m_init"]] if parts else [funs["m_init"], funs["m_ode"]])
+    header = directory / "model_funcs.h"
+    header.write_text(header.read_text() + '\n#include "model_fwd.h"\n' + ('#include "model_ode.h"\n' if parts else ""))
+    done(directory / "model_funcs.c", "-O2")
+    if parts:
+        (directory / "model_ode.h").write_text(chain_header(len(parts)))
+        (directory / "model_ode.c").write_text(chain_source(parts, flat.dx.numel(), flat.p.numel(), flat.class_name))
+        done(directory / "model_ode.c", "-O2")
+    return files
+
+
+def _write_staged(flat, staged, directory):
     # work values in w[] rather than C locals: gcc's register allocation on thousands of locals
     # live across the sin/cos calls of a mass matrix grows far faster than the code; with that,
     # -O1 compiles 3x faster than -O2 and runs as fast (bench/scaling.py)
@@ -136,6 +168,25 @@ def write_functions(flat, explicit, directory, staged=None):
     (directory / "model_funcs.c").write_text(driver_source(staged, flat.class_name))
     # the dense LU (c/dense_lu.c) is one of the wrapper sources every FMU compiles
     return {directory / name: "-O1" for name in ("model_funcs.c", "model_cas.c")}
+
+
+def _generate(directory, name, functions):
+    cg = ca.CodeGenerator(name + ".c", {"with_header": True})
+    for fun in functions:
+        cg.add(fun)
+    cg.generate(str(directory) + "/")
+
+
+def _parts(flat, explicit):
+    """The explicit model cut into parts of about PART_OPS operations (:mod:`cosim.compiler.split`)
+    when it has no implicit block and at least 1.5 PART_OPS operations; else None."""
+    if explicit.implicit or explicit.z_sx is None or explicit.z_sx.numel() == 0:
+        return None
+    fz = ca.Function("explicit", [flat.t, flat.x, flat.u, flat.p, flat.pc], [ca.densify(explicit.z_sx)])
+    n_parts = round(fz.n_instructions() / PART_OPS)
+    if n_parts < 2:
+        return None
+    return split_function(fz, n_parts, ["t", "x", "u", "p", "pc"])
 
 
 def write_config(flat, explicit, guid, directory, labels=None):

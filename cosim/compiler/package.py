@@ -52,6 +52,14 @@ def _guid(flat, generated_c):
 
 
 WRAPPER_SOURCES = sorted(p.name for p in C_DIR.glob("*.c"))  # the generic wrapper, the dense LU included
+# the stepping path (integrator, model evaluation, dense LU) at -O2; the FMI calling layer at
+# COLD_LEVEL, compiled as one unit of each level
+HOT_SOURCES = ("dense_lu.c", "dopri.c", "model_eval.c")
+COLD_LEVEL = "-O1"
+
+
+def _wrapper_levels():
+    return {name: "-O2" if name in HOT_SOURCES else COLD_LEVEL for name in WRAPPER_SOURCES}
 
 
 # FMI 2.0 platform folder -> (compiler, flags, binary suffix, Debian package of the compiler)
@@ -66,39 +74,70 @@ PLATFORMS = {
 _LINK_FLAGS = ("-shared", "-static-libgcc")
 
 
-def _compile(sources_dir, binary, files, platform="linux64"):
-    """Compile ``files`` ({name: optimisation flag}) for ``platform`` and link the binary.
+class _Compiler:
+    """Compiles C sources for each platform while the build goes on, then links.
 
-    Each file is compiled in its own compiler process, as many at once as there are cores (the
-    platform's flags with -O2 replaced by the file's level), the largest first; then one link.
+    ``compile(path, level)`` starts the compiler on one source in a pool of one worker per core
+    (the platform's flags with -O2 replaced by ``level``): the build hands over each generated
+    file as soon as it is written and keeps generating the next. ``compile_unit`` compiles
+    several sources as one translation unit (one compiler process and one parse of the shared
+    headers: the wrapper's eight sources). ``link`` waits for every object (the first failure is
+    raised) and links the binaries. Leaving the ``with`` block waits for running compilers.
     """
-    compiler, flags, _suffix, package = PLATFORMS[platform]
-    flags = CFLAGS if flags is None else flags
-    if shutil.which(compiler) is None:
-        raise BackendUnavailableError(f"'{compiler}' is not on PATH: the {platform} binary cannot be built "
-                                      f"(Debian package {package})")
-    binary.parent.mkdir(parents=True, exist_ok=True)
-    order = sorted(files, key=lambda name: -(sources_dir / name).stat().st_size)
-    with tempfile.TemporaryDirectory(prefix="cosim_obj_") as obj_dir:
-        commands = [[compiler, *(files[name] if f == "-O2" else f for f in flags if f not in _LINK_FLAGS),
-                     f"-I{sources_dir}", "-c", str(sources_dir / name), "-o", str(Path(obj_dir) / f"{name}.o")]
-                    for name in order]
-        _run_parallel(commands)
-        objects = [str(Path(obj_dir) / f"{name}.o") for name in order]
-        _run([compiler, *(f for f in flags if f in _LINK_FLAGS), *objects, "-o", str(binary), "-lm"])
+
+    def __init__(self, obj_dir, platforms):
+        for platform in platforms:
+            if platform not in PLATFORMS:
+                raise BuildError(f"unknown platform '{platform}'; choose from {', '.join(PLATFORMS)}")
+            compiler, _flags, _suffix, package = PLATFORMS[platform]
+            if shutil.which(compiler) is None:
+                raise BackendUnavailableError(f"'{compiler}' is not on PATH: the {platform} binary cannot "
+                                              f"be built (Debian package {package})")
+        self.obj_dir, self.platforms = Path(obj_dir), tuple(platforms)
+        self.obj_dir.mkdir(parents=True, exist_ok=True)
+        self.objects = {platform: [] for platform in self.platforms}
+        self.futures = []
+        self.pool = ThreadPoolExecutor(max_workers=max(1, os.cpu_count() or 1))
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.pool.shutdown(wait=True, cancel_futures=True)
+
+    def compile(self, path, level, include_dir=None):
+        """Start compiling ``path`` at ``level`` for every platform."""
+        include_dir = Path(include_dir or Path(path).parent)
+        for platform in self.platforms:
+            compiler, flags, _suffix, _package = PLATFORMS[platform]
+            obj = self.obj_dir / platform / f"{Path(path).name}.o"
+            obj.parent.mkdir(exist_ok=True)
+            cmd = [compiler, *(level if f == "-O2" else f for f in (flags or CFLAGS) if f not in _LINK_FLAGS),
+                   f"-I{include_dir}", "-c", str(path), "-o", str(obj)]
+            self.objects[platform].append(str(obj))
+            self.futures.append(self.pool.submit(_run, cmd))
+
+    def compile_unit(self, sources_dir, names, level, unit_name="wrapper"):
+        """Start compiling the sources ``names`` of ``sources_dir`` as one translation unit."""
+        unit = self.obj_dir / f"{unit_name}{level}.c"
+        unit.write_text("".join(f'#include "{name}"\n' for name in sorted(names)))
+        self.compile(unit, level, include_dir=sources_dir)
+
+    def link(self, binaries):
+        """Wait for the objects, then link ``binaries[platform]`` for each platform."""
+        for future in self.futures:
+            future.result()
+        for platform in self.platforms:
+            compiler, flags, _suffix, _package = PLATFORMS[platform]
+            binaries[platform].parent.mkdir(parents=True, exist_ok=True)
+            _run([compiler, *(f for f in (flags or CFLAGS) if f in _LINK_FLAGS), *self.objects[platform],
+                  "-o", str(binaries[platform]), "-lm"])
 
 
 def _run(cmd, cwd=None):
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=cwd)
     if proc.returncode != 0:
         raise BuildError(f"{cmd[0]} failed ({' '.join(cmd)}):\n{proc.stderr[-4000:]}")
-
-
-def _run_parallel(commands):
-    """Run the compiler commands, at most one per core at a time; the first failure is raised."""
-    with ThreadPoolExecutor(max_workers=max(1, os.cpu_count() or 1)) as pool:
-        for future in [pool.submit(_run, cmd) for cmd in commands]:
-            future.result()
 
 
 def _documentation(flat):
@@ -157,22 +196,22 @@ def build_embedded(class_name, out_dir, tree, platforms=("linux64",), numeric_mi
     staged = build_stages(flat, explicit) if explicit.numeric_blocks else None
     labels = staged.residual_labels() if staged else explicit.residual_labels()
     model_id = flat.model_identifier
-    with tempfile.TemporaryDirectory(prefix=f"cosim_{model_id}_") as tmp:
+    with tempfile.TemporaryDirectory(prefix=f"cosim_{model_id}_") as tmp, _Compiler(Path(tmp) / "obj", platforms) as cc:
         staging = Path(tmp) / "fmu"
         sources = staging / "sources"
         sources.mkdir(parents=True)
-        generated = write_functions(flat, explicit, sources, staged)
+        # the generated files compile while the rest is generated; the wrapper needs the GUID
+        generated = write_functions(flat, explicit, sources, staged, ready=cc.compile)
         guid = _guid(flat, "".join(path.read_text() for path in generated))
         write_config(flat, explicit, guid, sources, labels)
         for name in WRAPPER_SOURCES + sorted(p.name for p in C_DIR.glob("*.h")):
             shutil.copy(C_DIR / name, sources)
         for header in (C_DIR / "include").glob("*.h"):
             shutil.copy(header, sources)
-        files = {**dict.fromkeys(WRAPPER_SOURCES, "-O2"), **{path.name: opt for path, opt in generated.items()}}
-        for platform in platforms:
-            if platform not in PLATFORMS:
-                raise BuildError(f"unknown platform '{platform}'; choose from {', '.join(PLATFORMS)}")
-            _compile(sources, staging / "binaries" / platform / f"{model_id}{PLATFORMS[platform][2]}", files, platform)
+        levels = _wrapper_levels()
+        for level in sorted(set(levels.values())):
+            cc.compile_unit(sources, [name for name in WRAPPER_SOURCES if levels[name] == level], level)
+        files = {**levels, **{path.name: opt for path, opt in generated.items()}}
         ode = ca.Function("ode_split", [explicit.t, explicit.x, explicit.u, explicit.p, explicit.pc,
                                         explicit.wg], [explicit.dx, explicit.w])
         xml = model_description_xml(flat, ode, guid, list(files))
@@ -182,6 +221,8 @@ def build_embedded(class_name, out_dir, tree, platforms=("linux64",), numeric_mi
         record = build_record(class_name, getattr(tree, "library_roots", ()), flat, backend="casadi")
         (staging / RECORD).parent.mkdir(parents=True, exist_ok=True)
         (staging / RECORD).write_text(json.dumps(record, indent=1))
+        cc.link({platform: staging / "binaries" / platform / f"{model_id}{PLATFORMS[platform][2]}"
+                 for platform in platforms})
         out_dir = Path(out_dir)
         out_dir.mkdir(parents=True, exist_ok=True)
         target = out_dir / f"{model_id}.fmu"

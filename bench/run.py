@@ -1,7 +1,8 @@
 """``make bench``: every figure measured side by side in this one run.
 
-1. Build time of each FMU, stage by stage: front end (parse + flatten), causalization, and the
-   whole build (CasADi code generation, gcc, zip).
+1. Build time of each library model (``bench/build_times.py``), stage by stage: front end
+   (flatten), causalization, and the whole build (CasADi code generation, gcc, zip), best of 3,
+   wall and CPU, against the 2 s goal; then all models built in sequence.
 2. Compiler scaling on a synthetic n-link arm (``bench/scaling.py``): build time and step cost
    for n = 4, 8, 16, 24 and the growth exponent of the build time.
 3. Master overhead: wall time of the ej1_tracking closed loop (plant + controller + table, 1.5 s
@@ -16,43 +17,8 @@
 5. Sweep scaling on dask.distributed (bench/sweep_scaling.py): 1 against 2 workers, cost per run.
 """
 
-import os
-import tempfile
-import time
-
-from cosim.compiler import build, default_models
-from cosim.compiler.causalize import causalize
-from cosim.compiler.frontend import flatten_class
-from cosim.compiler.library import parse_library
 from cosim.fmus import FMUS
 from timing import best_time
-
-
-def _cpu():
-    """CPU time of this process and its finished children (gcc)."""
-    t = os.times()
-    return t.user + t.system + t.children_user + t.children_system
-
-
-def _timed(fun, *args, **kwargs):
-    start = time.perf_counter()
-    result = fun(*args, **kwargs)
-    return result, time.perf_counter() - start
-
-
-def main():
-    tree, t_parse = _timed(parse_library)
-    print(f"parse library: {t_parse:.3f} s")
-    print(f"{'model':45s} {'flatten s':>10s} {'causalize s':>12s} {'build s':>9s} {'build CPU s':>12s} "
-          f"{'build/flatten':>14s}  (goal: build < 2 s)")
-    with tempfile.TemporaryDirectory() as out:
-        for name in default_models():
-            flat, t_flat = _timed(flatten_class, tree, name)
-            _, t_caus = _timed(causalize, flat)
-            cpu = _cpu()
-            _, t_build = _timed(build, [name], out_dir=out)
-            cpu = _cpu() - cpu
-            print(f"{name:45s} {t_flat:10.3f} {t_caus:12.3f} {t_build:9.3f} {cpu:12.3f} {t_build / t_flat:14.1f}")
 
 
 def master_overhead():
@@ -93,12 +59,13 @@ def bare_loop_against_master(name="ej1_tracking"):
 
 
 if __name__ == "__main__":
+    import build_times
     import end_effector
     import flexible_inversion
     import scaling
     import sweep_scaling
 
-    main()
+    build_times.main()
     scaling.main()
     master_overhead()
     from engines import engines_side_by_side, long_run_memory

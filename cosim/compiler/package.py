@@ -22,7 +22,7 @@ from cosim.compiler.causalize import causalize
 from cosim.compiler.codegen import write_config, write_functions
 from cosim.compiler.frontend import flatten_class
 from cosim.compiler.model_description import model_description_xml
-from cosim.compiler.provenance import RECORD, build_record
+from cosim.compiler.provenance import RECORD, build_record, compiler_digest, flat_digest
 from cosim.compiler.staging import build_stages
 from cosim.errors import BackendUnavailableError, BuildError
 
@@ -42,12 +42,16 @@ CFLAGS = ["-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-std=c99", "-Wall",
           "-Wno-unused-but-set-variable", "-Wno-misleading-indentation"]
 
 
-def _guid(flat, generated_c):
+def _guid(flat, numeric_min):
+    """The FMU's GUID, from what determines every generated file: the flat model (its
+    variables, equations and bindings), the compiler's own sources and its pymoca and CasADi
+    versions, and ``numeric_min``. Known before any code is generated, so that the wrapper
+    (whose ``model_config.h`` holds the GUID) compiles while the model's code is generated."""
     digest = hashlib.sha256()
     digest.update(flat.class_name.encode())
     for v in flat.real_variables() + flat.constants:
         digest.update(f"{v.name}|{v.kind}|{v.start}".encode())
-    digest.update(generated_c.encode())
+    digest.update(f"{flat_digest(flat)}|{compiler_digest()}|{numeric_min!r}".encode())
     return "{" + str(uuid.UUID(digest.hexdigest()[:32])) + "}"
 
 
@@ -200,21 +204,24 @@ def build_embedded(class_name, out_dir, tree, platforms=("linux64",), numeric_mi
         staging = Path(tmp) / "fmu"
         sources = staging / "sources"
         sources.mkdir(parents=True)
-        # the generated files compile while the rest is generated; the wrapper needs the GUID
-        generated = write_functions(flat, explicit, sources, staged, ready=cc.compile)
-        guid = _guid(flat, "".join(path.read_text() for path in generated))
-        write_config(flat, explicit, guid, sources, labels)
+        # the wrapper compiles while the model's code is generated, each generated file as soon as
+        # it is written
+        write_config(flat, explicit, _guid(flat, numeric_min), sources, labels)
         for name in WRAPPER_SOURCES + sorted(p.name for p in C_DIR.glob("*.h")):
             shutil.copy(C_DIR / name, sources)
         for header in (C_DIR / "include").glob("*.h"):
             shutil.copy(header, sources)
         levels = _wrapper_levels()
-        for level in sorted(set(levels.values())):
-            cc.compile_unit(sources, [name for name in WRAPPER_SOURCES if levels[name] == level], level)
+
+        def compile_wrapper():
+            for level in sorted(set(levels.values()), reverse=True):
+                cc.compile_unit(sources, [name for name in WRAPPER_SOURCES if levels[name] == level], level)
+
+        generated = write_functions(flat, explicit, sources, staged, ready=cc.compile, interface_ready=compile_wrapper)
         files = {**levels, **{path.name: opt for path, opt in generated.items()}}
         ode = ca.Function("ode_split", [explicit.t, explicit.x, explicit.u, explicit.p, explicit.pc,
                                         explicit.wg], [explicit.dx, explicit.w])
-        xml = model_description_xml(flat, ode, guid, list(files))
+        xml = model_description_xml(flat, ode, _guid(flat, numeric_min), list(files))
         (staging / "modelDescription.xml").write_text(xml)
         (staging / "documentation").mkdir()
         (staging / "documentation" / "index.html").write_text(_documentation(flat))

@@ -15,7 +15,9 @@ __all__ = ["model_functions", "write_functions", "write_config", "DEFAULT_TOLERA
 DEFAULT_TOLERANCE = 1e-8
 NL_RESIDUAL_TOL = 1e-8
 FWD_O0_BYTES = 150_000
-PART_OPS = 1_000  # see _parts; measured in bench/run.py
+# operations per part (see _parts): HybridPlanarLinearizing's 4 045 in 4 parts compile in
+# 1.0-1.1 CPU s at -O2 against 1.3 s as one function (3 parts: 1.03, 6: 1.44, 8: 1.71 s)
+PART_OPS = 1_000
 
 
 def model_functions(flat, explicit):
@@ -106,9 +108,9 @@ static const char *const RES_BLOCK_TEXT[] = {{{", ".join(_c_string(t) for t in l
 def write_functions(flat, explicit, directory, staged=None, ready=None, interface_ready=None):
     """Generate the model's C into ``directory``; return {C file: gcc optimisation flag}.
 
-    Without numeric linear blocks: ``model_fwd.c/.h`` (CasADi: ``m_fwd``, at -O0 when above
+    Without numeric linear blocks: ``model_fwd.c`` (CasADi: ``m_fwd``, at -O0 when above
     FWD_O0_BYTES: directional derivatives are not on the stepping path, and gcc -O2 takes seconds
-    on a large forward sweep) and ``model_funcs.c/.h`` (``m_init``, ``m_ode``); when the explicit
+    on a large forward sweep) and ``model_funcs.c`` (``m_init``, ``m_ode``); when the explicit
     model is large (see :func:`_parts`), ``m_ode`` is ``model_ode.c`` (:mod:`cosim.compiler.chain`)
     around the parts ``model_part<k>.c/.h``, so that gcc compiles them on several cores; then
     ``model_funcs.h`` is the wrapper's interface (``m_init``, ``m_ode``, ``m_fwd``). With numeric

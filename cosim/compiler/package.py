@@ -206,7 +206,8 @@ def build_embedded(class_name, out_dir, tree, platforms=("linux64",), numeric_mi
         sources.mkdir(parents=True)
         # the wrapper compiles while the model's code is generated, each generated file as soon as
         # it is written
-        write_config(flat, explicit, _guid(flat, numeric_min), sources, labels)
+        guid = _guid(flat, numeric_min)
+        write_config(flat, explicit, guid, sources, labels)
         for name in WRAPPER_SOURCES + sorted(p.name for p in C_DIR.glob("*.h")):
             shutil.copy(C_DIR / name, sources)
         for header in (C_DIR / "include").glob("*.h"):
@@ -221,7 +222,7 @@ def build_embedded(class_name, out_dir, tree, platforms=("linux64",), numeric_mi
         files = {**levels, **{path.name: opt for path, opt in generated.items()}}
         ode = ca.Function("ode_split", [explicit.t, explicit.x, explicit.u, explicit.p, explicit.pc,
                                         explicit.wg], [explicit.dx, explicit.w])
-        xml = model_description_xml(flat, ode, _guid(flat, numeric_min), list(files))
+        xml = model_description_xml(flat, ode, guid, list(files))
         (staging / "modelDescription.xml").write_text(xml)
         (staging / "documentation").mkdir()
         (staging / "documentation" / "index.html").write_text(_documentation(flat))

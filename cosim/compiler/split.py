@@ -73,11 +73,14 @@ def split_function(fun, n_parts, input_names):
 
     Returns
     -------
-    list of Part, or None when ``fun`` holds an operation this cut does not know.
+    list of Part, or None when ``fun`` holds an operation this cut does not know (a call) or
+    its output is not written entry by entry.
     """
     if fun.n_out() != 1 or any(fun.instruction_id(k) not in _KNOWN for k in range(fun.n_instructions())):
         return None
     program, outputs, inputs = _program(fun)
+    if sorted(nz for nz, _ in outputs) != list(range(fun.nnz_out(0))):
+        return None  # every entry of the output is written once (a dense output): chain.py relies on it
     part_of, out_part = _segments(program, outputs, n_parts)
     last_use = {}
     for k, _, args, _ in program:

@@ -289,8 +289,9 @@ def _signal_units(scenario, fmu_dir=FMUS):
     return {name: units[name] for name in scenario["compare"]["signals"] if name in units}
 
 
-def compare_scenario(name, results=None, references=None):
-    """Compare ``results/<name>/result.csv`` with the stored reference; write ``compare.png``.
+def compare_scenario(name, results=None, references=None, plot=True):
+    """Compare ``results/<name>/result.csv`` with the stored reference; write ``compare.png``
+    (unless ``plot`` is false: the comparison alone, which writes nothing).
 
     Returns
     -------
@@ -309,8 +310,9 @@ def compare_scenario(name, results=None, references=None):
             raise ScenarioError(f"{path} does not exist ({what} {_argument(scenario)})")
     tolerances = {k: v for k, v in spec.items() if k != "signals"}
     reports = compare_traces(read_csv(result_file), read_csv(ref_file), spec["signals"], tolerances)
-    plot_comparison(reports, Path(results) / scenario.name / "compare.png", f"{scenario.name} vs reference",
-                    units=_signal_units(scenario, project.fmus))
+    if plot:
+        plot_comparison(reports, Path(results) / scenario.name / "compare.png", f"{scenario.name} vs reference",
+                        units=_signal_units(scenario, project.fmus))
     return all(r.passed for r in reports), reports
 
 

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from cosim.errors import ScenarioError
 
-__all__ = ["fmu_path", "model_fmu", "REPO", "FMUS"]
+__all__ = ["fmu_path", "fmu_file", "model_fmu", "REPO", "FMUS"]
 
 REPO = Path(__file__).resolve().parents[1]
 FMUS = REPO / "fmus"
@@ -35,11 +35,22 @@ def fmu_path(settings, fmu_dir=FMUS, roots=None):
     pathlib.Path
     """
     if "fmu" in settings:
-        path = Path(settings["fmu"])
-        return path if path.is_absolute() else REPO / path
+        return fmu_file(settings, fmu_dir)
     if "model" not in settings:
         raise ScenarioError("a component needs 'model' (a Modelica class) or 'fmu' (a path)")
     return model_fmu(settings["model"], fmu_dir, roots)
+
+
+def fmu_file(settings, fmu_dir=FMUS):
+    """Where the component's FMU is or would be, building nothing (e.g. for plot labels): ``fmu``
+    (relative to the repository) or ``fmu_dir/<modelIdentifier>.fmu`` of ``model``; None
+    without either."""
+    if "fmu" in settings:
+        path = Path(settings["fmu"])
+        return path if path.is_absolute() else REPO / path
+    if "model" not in settings:
+        return None
+    return Path(fmu_dir) / (settings["model"].replace(".", "_") + ".fmu")
 
 
 def model_fmu(class_name, fmu_dir=FMUS, roots=None):
@@ -48,7 +59,7 @@ def model_fmu(class_name, fmu_dir=FMUS, roots=None):
     from cosim.compiler.library import library_roots
     from cosim.compiler.provenance import read_record, staleness
 
-    path = Path(fmu_dir) / (class_name.replace(".", "_") + ".fmu")
+    path = fmu_file({"model": class_name}, fmu_dir)
     shipped = None if roots else _shipped(class_name, path, library_roots())
     if shipped is not None:
         return shipped

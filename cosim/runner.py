@@ -11,7 +11,7 @@ from pathlib import Path
 
 from cosim.compiler.library import added_roots
 from cosim.errors import PlannerError, ScenarioError, WiringError
-from cosim.fmus import FMUS, fmu_path
+from cosim.fmus import FMUS, fmu_file, fmu_path
 from cosim.master import System, simulate
 from cosim.master.system import Component
 from cosim.master.table import TableSource
@@ -279,9 +279,8 @@ def _signal_units(scenario, fmu_dir=FMUS):
 
     units = {}
     for comp, settings in scenario["components"].items():
-        path = Path(settings["fmu"]) if "fmu" in settings else \
-            Path(fmu_dir) / (settings.get("model", "").replace(".", "_") + ".fmu")
-        if not path.is_file():
+        path = fmu_file(settings, fmu_dir)
+        if path is None or not path.is_file():
             continue
         for var in read_model_description(str(path)).modelVariables:
             if variable_unit(var):

@@ -19,7 +19,7 @@ from pathlib import Path
 import casadi as ca
 
 from cosim.compiler.causalize import causalize
-from cosim.compiler.codegen import write_config, write_functions
+from cosim.compiler.codegen import write_config, write_functions, write_labels
 from cosim.compiler.frontend import flatten_class
 from cosim.compiler.model_description import model_description_xml
 from cosim.compiler.provenance import RECORD, build_record, compiler_digest, flat_digest
@@ -196,29 +196,28 @@ def build_embedded(class_name, out_dir, tree, platforms=("linux64",), numeric_mi
         The FMU.
     """
     flat = flatten_class(tree, class_name)
-    explicit = causalize(flat, numeric_min)
-    staged = build_stages(flat, explicit) if explicit.numeric_blocks else None
-    labels = staged.residual_labels() if staged else explicit.residual_labels()
     model_id = flat.model_identifier
     with tempfile.TemporaryDirectory(prefix=f"cosim_{model_id}_") as tmp, _Compiler(Path(tmp) / "obj", platforms) as cc:
         staging = Path(tmp) / "fmu"
         sources = staging / "sources"
         sources.mkdir(parents=True)
-        # the wrapper compiles while the model's code is generated, each generated file as soon as
-        # it is written
+        # the wrapper compiles while the model is causalized and its code generated, each
+        # generated file as soon as it is written
         guid = _guid(flat, numeric_min)
-        write_config(flat, explicit, guid, sources, labels)
+        write_config(flat, guid, sources)
         for name in WRAPPER_SOURCES + sorted(p.name for p in C_DIR.glob("*.h")):
             shutil.copy(C_DIR / name, sources)
         for header in (C_DIR / "include").glob("*.h"):
             shutil.copy(header, sources)
         levels = _wrapper_levels()
-
-        def compile_wrapper():
-            for level in sorted(set(levels.values()), reverse=True):
-                cc.compile_unit(sources, [name for name in WRAPPER_SOURCES if levels[name] == level], level)
-
-        generated = write_functions(flat, explicit, sources, staged, ready=cc.compile, interface_ready=compile_wrapper)
+        for level in sorted(set(levels.values()), reverse=True):
+            cc.compile_unit(sources, [name for name in WRAPPER_SOURCES if levels[name] == level], level)
+        explicit = causalize(flat, numeric_min)
+        staged = build_stages(flat, explicit) if explicit.numeric_blocks else None
+        labels_c = write_labels(staged.residual_labels() if staged else explicit.residual_labels(), sources)
+        cc.compile(labels_c, "-O1")
+        generated = write_functions(flat, explicit, sources, staged, ready=cc.compile)
+        generated[labels_c] = "-O1"
         files = {**levels, **{path.name: opt for path, opt in generated.items()}}
         ode = ca.Function("ode_split", [explicit.t, explicit.x, explicit.u, explicit.p, explicit.pc,
                                         explicit.wg], [explicit.dx, explicit.w])

@@ -70,7 +70,7 @@ int eval_ode(Inst *c, double t, const double *x, const double *u, double *dx, do
     c->res[0] = dx; c->res[1] = w; c->res[2] = c->resid;
     if (m_ode(c->arg, c->res, c->iw, c->w, 0)) return 2;
     int bad;
-    for (int i = 0; i < NRES; i++)
+    for (int i = 0; i < MODEL_NRES; i++)
         if (!(fabs(c->resid[i]) <= NL_RESIDUAL_TOL)) return 2;
     for (int k = 0; k < NASSERT; k++)
         if (!(w[ASSERT_W[k]] > 0.5)) { c->assert_failed = k; return EVAL_ASSERT; }
@@ -81,9 +81,9 @@ int eval_ode(Inst *c, double t, const double *x, const double *u, double *dx, do
 /* what a non-zero eval_ode code means */
 const char *eval_error(const Inst *c, int rc) {
     if (rc == EVAL_ASSERT) return ASSERT_MESSAGES[c->assert_failed];
-    if (rc == 2) { /* the block whose residual failed (RES_BLOCK_TEXT of model_config.h) */
-        for (int i = 0; i < NRES; i++)
-            if (!(fabs(c->resid[i]) <= NL_RESIDUAL_TOL)) return RES_BLOCK_TEXT[i];
+    if (rc == 2) { /* the block whose residual failed (MODEL_RES_TEXT of model_labels.c) */
+        for (int i = 0; i < MODEL_NRES; i++)
+            if (!(fabs(c->resid[i]) <= NL_RESIDUAL_TOL)) return MODEL_RES_TEXT[i];
         return "an equation block could not be solved";
     }
     if (rc == 1) return "derivatives or outputs are NaN or Inf";
@@ -164,12 +164,13 @@ int alloc_work(Inst *c) {
     c->res = calloc((size_t)r + 1, sizeof *c->res);
     c->iw = calloc((size_t)iw + 1, sizeof *c->iw);
     c->w = calloc((size_t)w + 1, sizeof *c->w);
-    return c->arg && c->res && c->iw && c->w;
+    c->resid = calloc((size_t)MODEL_NRES + 1, sizeof *c->resid);
+    return c->arg && c->res && c->iw && c->w && c->resid;
 }
 
 void free_inst(Inst *c) {
     if (!c) return;
-    free(c->arg); free(c->res); free(c->iw); free(c->w); free(c->name); free(c);
+    free(c->arg); free(c->res); free(c->iw); free(c->w); free(c->resid); free(c->name); free(c);
 }
 
 void reset_values(Inst *c, int type) {

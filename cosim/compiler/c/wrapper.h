@@ -17,7 +17,7 @@
 
 #include "fmi2Functions.h"
 #include "model_config.h"
-#include "model_funcs.h"
+#include "model_interface.h"
 
 #define OFF_X 0
 #define OFF_DX (NX)
@@ -67,7 +67,7 @@ typedef struct {
     casadi_int *iw;
     casadi_real *w;
     double seed_x[PAD(NX)], seed_u[PAD(NU)], d_dx[PAD(NX)], d_w[PAD(NW)];
-    double resid[PAD(NRES)];
+    double *resid;           /* MODEL_NRES residuals of the equation blocks */
     double uu[PAD(NU)];
     double k[7][PAD(NX)];
     double xs[PAD(NX)], x5[PAD(NX)], wtmp[PAD(NW)];

@@ -27,7 +27,7 @@ fail only if a machine puts the value within about 1e-15 of a rounding boundary 
 import math
 import re
 
-__all__ = ["numeric_mismatches", "format_number", "format_exact", "EXACT_FORMAT", "SIGNIFICANT_DIGITS", "RTOL", "LINE_RTOL"]
+__all__ = ["numeric_mismatches", "format_number", "format_exact", "format_cell", "EXACT_FORMAT", "SIGNIFICANT_DIGITS", "RTOL", "LINE_RTOL"]
 
 SIGNIFICANT_DIGITS = 12
 # format_exact's concept for numpy.savetxt, which takes a printf format: 17 significant digits
@@ -82,6 +82,22 @@ def format_exact(value):
     if not math.isfinite(value):
         raise ValueError(f"{value} has no exact decimal literal")
     return repr(value)
+
+
+def format_cell(value):
+    """A CSV cell of a result table: a float exactly (:func:`format_exact`), non-finite as nan,
+    inf, -inf (as numpy and Python read them), a bool as true/false, None empty, else str.
+
+    Examples
+    --------
+    >>> [format_cell(v) for v in (0.1, float("nan"), float("-inf"), True, None, 3)]
+    ['0.1', 'nan', '-inf', 'true', '', '3']
+    """
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return format_exact(value) if math.isfinite(value) else repr(value)
+    return "" if value is None else str(value)
 
 
 def _is_integer(token):

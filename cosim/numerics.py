@@ -25,14 +25,21 @@ __all__ = ["RANK_TOL", "numerical_rank", "generic_rank"]
 RANK_TOL = 1e-8
 
 
-def numerical_rank(matrix, tol=RANK_TOL):
+def numerical_rank(matrix, tol=RANK_TOL, floor=0.0):
     """Rank of one numeric matrix with its rows scaled to unit length, and the decision margin.
 
     Parameters
     ----------
     matrix : array_like, shape (rows, cols)
+        Finite entries (a NaN or Inf is a ValueError: it has no rank).
     tol : float
         Singular values above ``tol`` times the largest count (see the module docstring).
+    floor : float
+        Rows whose norm is at most ``floor`` count as zero rows before the scaling. Scaling
+        makes the rank independent of how a row happens to be scaled, but it also turns a row of
+        pure rounding noise into a unit row: a caller that knows the magnitude of its entries
+        (the compiler evaluates at points where every argument is of order one) gives the
+        noise level here.
 
     Returns
     -------
@@ -47,10 +54,15 @@ def numerical_rank(matrix, tol=RANK_TOL):
     1
     >>> numerical_rank([[1.0, 0.0], [0.0, 1e-12]])[0]  # independent rows, however small
     2
+    >>> numerical_rank([[1.0, 0.0], [0.0, 2e-16]], floor=1e-12)[0]  # a row of rounding noise
+    1
     """
     mat = np.atleast_2d(np.asarray(matrix, dtype=float))
+    if not np.all(np.isfinite(mat)):
+        raise ValueError("numerical_rank: the matrix has NaN or Inf entries")
     norms = np.linalg.norm(mat, axis=1)
-    mat = mat[norms > 0] / norms[norms > 0, None]
+    keep = norms > floor
+    mat = mat[keep] / norms[keep, None]
     if mat.size == 0:
         return 0, np.inf
     sv = np.linalg.svd(mat, compute_uv=False)

@@ -25,6 +25,10 @@ CASES = {
     "Singular": (SingularModelError,
                  "Singular: singular model: equations 1, 2 cannot be solved for der(x), der(y) "
                  "(their Jacobian is rank deficient at generic points)"),
+    # an entry that cancels to rounding noise (2e-16) is no equation for b, however scaled
+    "Cancelling": (SingularModelError,
+                   "Cancelling: singular model: equations 3 cannot be solved for b "
+                   "(their Jacobian is rank deficient at generic points)"),
     "HigherIndex": (HigherIndexError,
                     "HigherIndex: higher-index model: equation 3: ((x1+x2)-1) = 0 involves no derivative "
                     "or algebraic unknown (it constrains states, inputs or parameters only); index "

@@ -397,3 +397,18 @@ def test_a_pointer_that_is_not_an_fmu_state_is_refused_not_used(binaries, kind):
     assert other("FreeFMUstate", C.byref(state)) == OK and state.value is None
     inst.free()
     other.free()
+
+
+def test_a_state_of_another_fmu_is_refused(binaries):
+    """Two FMUs of this compiler in one process: a state of one (whose Values differ in size) given
+    to the other is fmi2Error, not copied."""
+    first, second = (Binary(binaries[name]) for name in MODELS[:2])
+    a, b = drive(first, CS, "stepComplete"), drive(second, CS, "stepComplete")
+    state = C.c_void_p()
+    assert a("GetFMUstate", C.byref(state)) == OK
+    n_log = len(b.log)
+    assert b("SetFMUstate", state) == ERROR
+    assert any("fmi2SetFMUstate" in m and "not an FMU state of this FMU" in m for _, m in b.log[n_log:])
+    assert a("FreeFMUstate", C.byref(state)) == OK
+    a.free()
+    b.free()

@@ -50,3 +50,15 @@ def test_format_exact_reads_back_bit_for_bit():
     for bad in (float("inf"), float("nan")):
         with pytest.raises(ValueError, match="no exact decimal literal"):
             format_exact(bad)
+
+
+def test_a_table_with_a_diverged_case_is_written_whole(tmp_path):
+    """A NaN or Inf metric (a run that diverged) is a cell, not an exception halfway through."""
+    from cosim.generated_text import format_cell
+    from cosim.reports.flexible import COLUMNS, write_table
+
+    assert [format_cell(v) for v in (0.1, float("nan"), float("inf"), True, None)] == ["0.1", "nan", "inf",
+                                                                                      "true", ""]
+    write_table({"a": {k: 1.0 for k in COLUMNS}, "b": {k: float("nan") for k in COLUMNS}}, tmp_path)
+    lines = (tmp_path / "kb_fig10_table.csv").read_text().splitlines()
+    assert lines[2] == "b," + ",".join(["nan"] * len(COLUMNS))

@@ -42,3 +42,11 @@ def test_generic_rank_is_the_largest_over_the_points():
     special = np.array([[1.0, 1.0], [1.0, 1.0]])  # a non-generic point where the rank drops
     assert generic_rank([special, regular])[0] == 2
     assert generic_rank([special])[0] == 1
+
+
+def test_a_non_finite_matrix_has_no_rank_and_a_noise_row_is_no_row():
+    with pytest.raises(ValueError, match="NaN or Inf"):
+        numerical_rank([[1.0, np.nan], [0.0, 1.0]])
+    noisy = [[1.0, 0.5], [2.2e-16, -1.1e-16]]
+    assert numerical_rank(noisy)[0] == 2  # scaled, the noise row looks independent
+    assert numerical_rank(noisy, floor=1e-12)[0] == 1

@@ -150,20 +150,37 @@ def _trivially_regular(jac):
     return jac.numel() == 1 and jac.nnz() == 1 and jac.is_constant() and float(jac) != 0.0
 
 
+# a block Jacobian row whose norm at a generic point (every argument of order one, drawn from
+# +-[0.5, 1.5]) is at most this is rounding noise, not an equation that depends on the unknowns:
+# an entry that cancels to zero in exact arithmetic leaves ~1e-16 x its terms (checked: 2.2e-16
+# for (b + p)^2 - b^2 - 2 p b - p^2); a genuine entry this small would need a coefficient below
+# 1e-12 written into the model, and is then reported as singular
+NOISE_FLOOR = 1e-12
+
+
 def _generic_rank_check(jac, args, eqs, names):
     """Raise when the block Jacobian is singular at every one of a few random generic points."""
     if _trivially_regular(jac):
         return
     fun = ca.Function("jac_block", args, [jac])
     rng = np.random.default_rng(12345)
+    finite = 0
     for _ in range(GENERIC_POINTS):
         point = [rng.uniform(0.5, 1.5, a.shape) * np.sign(rng.uniform(-1, 1, a.shape)) for a in args]
         mat = np.array(fun(*point))
-        if numerical_rank(mat)[0] == mat.shape[1]:
+        if not np.all(np.isfinite(mat)):
+            continue
+        finite += 1
+        if numerical_rank(mat, floor=NOISE_FLOOR)[0] == mat.shape[1]:
             return
+    unknowns, equations = ", ".join(names), ", ".join(str(e + 1) for e in eqs)
+    if not finite:
+        raise SingularModelError(
+            f"equations {equations} cannot be checked for {unknowns}: their Jacobian is NaN or Inf at "
+            f"{GENERIC_POINTS} generic points (a sqrt or log of a negative value?)")
     raise SingularModelError(
-        f"singular model: equations {', '.join(str(e + 1) for e in eqs)} cannot be solved for "
-        f"{', '.join(names)} (their Jacobian is rank deficient at generic points)")
+        f"singular model: equations {equations} cannot be solved for {unknowns} (their Jacobian is "
+        f"rank deficient at generic points)")
 
 
 @dataclass

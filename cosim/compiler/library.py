@@ -80,7 +80,9 @@ def _sources_key(roots, files):
     digest = hashlib.sha256()
     for path in files:
         digest.update(str(Path(path).resolve()).encode() + b"\0" + Path(path).read_bytes() + b"\0")
-    return tuple(str(Path(r).resolve()) for r in roots), digest.hexdigest()
+    # the roots as given too: the tree keeps them (library_roots, source_spans), so a relative
+    # root read again from another working folder must not get the first caller's tree
+    return tuple(str(r) for r in roots), tuple(str(Path(r).resolve()) for r in roots), digest.hexdigest()
 
 
 def parse_library(roots=None):

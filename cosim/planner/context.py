@@ -231,8 +231,11 @@ def _grid(settings, options, origin):
     controller = options.get("controller") if "controller" in options else None
     if controller is not None:
         if controller not in settings["components"]:
-            raise ScenarioError(f"{origin}: [planner] controller = '{controller}' is not a component "
-                                f"({', '.join(settings['components'])})")
+            given = "controller" in settings.get("planner", {})
+            raise ScenarioError(f"{origin}: [planner] controller = '{controller}'"
+                                f"{'' if given else ' (the default)'} is not a component "
+                                f"({', '.join(settings['components'])}): set [planner] controller to the "
+                                "component whose sample the table follows")
         every = int(settings["components"][controller].get("every", 1))
     return Grid(float(sim.get("start", 0.0)), float(sim["stop"]), float(sim["step"]), every)
 

@@ -12,9 +12,9 @@ from pathlib import Path
 import numpy as np
 
 from cosim.fmus import fmu_path
-from cosim.generated_text import format_exact
+from cosim.generated_text import format_cell
 from cosim.runner import RESULTS, run_scenario
-from cosim.traces.io import read_csv
+from cosim.traces.io import atomic_path, read_csv
 from cosim.traces.metrics import tracking_error
 
 __all__ = ["FIG10_CASES", "COLUMNS", "fig10_rows", "format_table", "write_table", "plot_all", "table", "main"]
@@ -64,11 +64,12 @@ def write_table(rows, results=RESULTS):
     folder = Path(results)
     folder.mkdir(parents=True, exist_ok=True)
     md = folder / "kb_fig10_table.md"
-    md.write_text(format_table(rows) + "\n")
-    with open(folder / "kb_fig10_table.csv", "w") as f:
-        f.write("case," + ",".join(COLUMNS) + "\n")
-        for label, m in rows.items():
-            f.write(f"{label}," + ",".join("" if m.get(k) is None else format_exact(m[k]) for k in COLUMNS) + "\n")
+    with atomic_path(md) as tmp:
+        tmp.write_text(format_table(rows) + "\n")
+    lines = ["case," + ",".join(COLUMNS)] + [f"{label}," + ",".join(format_cell(m.get(k)) for k in COLUMNS)
+                                              for label, m in rows.items()]
+    with atomic_path(folder / "kb_fig10_table.csv") as tmp:
+        tmp.write_text("\n".join(lines) + "\n")
     return md
 
 

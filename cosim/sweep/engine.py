@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from cosim.errors import SweepError
-from cosim.generated_text import format_exact
+from cosim.generated_text import format_cell
 from cosim.sweep.runs import plan_runs
 from cosim.sweep.task import error_row, row_columns, run_task
 from cosim.traces.io import atomic_path
@@ -141,14 +141,6 @@ def run_sweep(spec, out=None, fmu_dir=None, workers=None, scheduler=None, client
     return SweepResult(rows, columns, csv_path, plot_path, wall, n_workers)
 
 
-def _text(value):
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, float):
-        return format_exact(value) if math.isfinite(value) else repr(value)  # nan, inf, -inf as CSV reads them
-    return "" if value is None else str(value)
-
-
 def write_table(path, rows, columns):
     """The sweep table as CSV (one row per run), written to a temporary file and renamed."""
     with atomic_path(path) as tmp:
@@ -156,7 +148,7 @@ def write_table(path, rows, columns):
             writer = csv.writer(f)
             writer.writerow(columns)
             for row in rows:
-                writer.writerow([_text(row.get(c, math.nan if c not in ("error",) else "")) for c in columns])
+                writer.writerow([format_cell(row.get(c, math.nan if c not in ("error",) else "")) for c in columns])
     return Path(path)
 
 

@@ -6,8 +6,9 @@
  * version, GUID, size) followed by those bytes; it is valid for the same binary (same GUID and
  * same platform) only, and deserializing anything else is refused.
  *
- * Each state in memory starts with a check word, its own address XOR a constant: a pointer that
- * is not a state of this FMU is refused with fmi2Error instead of being used or freed. It also
+ * Each state in memory starts with a check word, its own address XOR a key made from this FMU's
+ * GUID: a pointer that is not a state of this FMU (another FMU's state, whose Values may differ
+ * in size, or foreign memory) is refused with fmi2Error instead of being used or freed. It also
  * catches an importer that hands fmi2FreeFMUstate the state itself where the standard wants its
  * address (fmusim v0.0.39 does): the first word behind the pointer is then the state's own check
  * word, read from memory the importer owns either way.
@@ -27,20 +28,25 @@ typedef struct {
     size_t size;
 } Header;
 
-#define CHECK_KEY ((uintptr_t)0x5a17e5a17e5a17e5ull)
-
 typedef struct {
-    uintptr_t check; /* (uintptr_t)self ^ CHECK_KEY while the state is alive */
+    uintptr_t check; /* (uintptr_t)self ^ check_key() while the state is alive */
     Values v;
 } Saved;
 
+/* FNV-1a of this FMU's GUID: states of two different FMUs in one process never pass for each other */
+static uintptr_t check_key(void) {
+    unsigned long long h = 1469598103934665603ull;
+    for (const char *g = MODEL_GUID; *g; g++) h = (h ^ (unsigned char)*g) * 1099511628211ull;
+    return (uintptr_t)(h ^ 0x5a17e5a17e5a17e5ull);
+}
+
 static Saved *new_state(void) {
     Saved *s = malloc(sizeof *s);
-    if (s) s->check = (uintptr_t)s ^ CHECK_KEY;
+    if (s) s->check = (uintptr_t)s ^ check_key();
     return s;
 }
 
-static int is_state(const void *p) { return p && ((const Saved *)p)->check == ((uintptr_t)p ^ CHECK_KEY); }
+static int is_state(const void *p) { return p && ((const Saved *)p)->check == ((uintptr_t)p ^ check_key()); }
 
 static Header header(void) {
     Header h;

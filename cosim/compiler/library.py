@@ -9,7 +9,6 @@ a build that needs a class it defines (:func:`find_class` raises its syntax erro
 import collections
 import contextlib
 import difflib
-import hashlib
 import os
 import re
 from pathlib import Path
@@ -18,6 +17,7 @@ from pymoca import ast
 from pymoca import parser as pm_parser
 
 from cosim.compiler.diagnostics import class_spans
+from cosim.compiler.provenance import library_digest
 from cosim.errors import ModelicaSyntaxError, UnknownClassError
 
 __all__ = ["DEFAULT_LIBRARY", "library_roots", "added_roots", "parse_library", "broken_note", "file_class", "walk_classes", "source_places", "function_names", "find_class", "list_models"]
@@ -75,14 +75,13 @@ _PARSED = collections.OrderedDict()  # (roots, sources digest) -> tree, the newe
 _PARSED_KEEP = 8  # trees kept (a library tree is ~1 MB; a test session uses a few roots)
 
 
-def _sources_key(roots, files):
-    """What a parsed tree depends on: the roots searched and every file's path and bytes."""
-    digest = hashlib.sha256()
-    for path in files:
-        digest.update(str(Path(path).resolve()).encode() + b"\0" + Path(path).read_bytes() + b"\0")
-    # the roots as given too: the tree keeps them (library_roots, source_spans), so a relative
-    # root read again from another working folder must not get the first caller's tree
-    return tuple(str(r) for r in roots), tuple(str(Path(r).resolve()) for r in roots), digest.hexdigest()
+def _sources_key(roots):
+    """What a parsed tree depends on: the roots, as given and resolved (the tree keeps them as
+    given, in library_roots and source_spans, so a relative root read again from another working
+    folder must not get the first caller's tree), and every file's name and bytes
+    (:func:`~cosim.compiler.provenance.library_digest`)."""
+    return (tuple(str(r) for r in roots), tuple(str(Path(r).resolve()) for r in roots),
+            library_digest(roots))
 
 
 def parse_library(roots=None):
@@ -109,24 +108,23 @@ def parse_library(roots=None):
         line and column), or whose ``end`` names another class than the one it closes.
     """
     roots = library_roots() if roots is None else roots
-    files = list(_mo_files(roots))
-    key = _sources_key(roots, files)
+    key = _sources_key(roots)
     if key in _PARSED:
         _PARSED.move_to_end(key)
         return _PARSED[key]
-    tree = _parse_files(roots, files)
+    tree = _parse_files(roots)
     _PARSED[key] = tree
     while len(_PARSED) > _PARSED_KEEP:
         _PARSED.popitem(last=False)
     return tree
 
 
-def _parse_files(roots, files):
-    """One pymoca tree of ``files`` (see :func:`parse_library`)."""
+def _parse_files(roots):
+    """One pymoca tree of the files below ``roots`` (see :func:`parse_library`)."""
     tree = ast.Tree()
     tree.source_spans, tree.broken = {}, []
     tree.library_roots = tuple(Path(r) for r in roots)
-    for path in files:
+    for path in _mo_files(roots):
         try:
             spans = class_spans(path)
             parsed = pm_parser.parse_file(path)

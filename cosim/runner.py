@@ -15,7 +15,7 @@ from cosim.fmus import FMUS, fmu_file, fmu_path
 from cosim.master import System, simulate
 from cosim.master.system import Component
 from cosim.master.table import TableSource
-from cosim.planner.context import Plan, build_context, check_hold
+from cosim.planner.context import Plan, build_context, check_hold, hold_aware_of, origin_of
 from cosim.project import REPOSITORY, project_of
 from cosim.scenario import REPO, Scenario, check_keys, load_scenario
 from cosim.scenario_schema import Key, check_planner_times, check_table
@@ -60,8 +60,7 @@ def check_planner_keys(scenario):
     planner = scenario.get("planner")
     if not planner:
         return
-    variant = scenario.name.partition(":")[2]
-    origin = f"{scenario.path}" + (f" (variant '{variant}')" if variant else "")
+    origin = origin_of(scenario.name, scenario.path)
     check_table(planner, {"kind": PLANNER_KIND}, "[planner]", origin)
     function = _planner_function(planner.get("kind"), scenario)
     options = getattr(function, "options", None)
@@ -70,8 +69,7 @@ def check_planner_keys(scenario):
     if isinstance(options, dict):
         check_table(planner, options, "[planner]", origin)
         check_planner_times(planner, options, scenario.settings, origin)
-    hold_aware = planner.get("hold_aware", True) if isinstance(options, dict) and "hold_aware" in options else True
-    check_hold(scenario.settings, getattr(function, "hold_columns", ()), hold_aware, origin)
+    check_hold(scenario.settings, getattr(function, "hold_columns", ()), hold_aware_of(planner, options), origin)
 
 
 def load_checked(name):

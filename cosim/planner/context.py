@@ -23,7 +23,22 @@ import numpy as np
 from cosim.errors import PlannerError, ScenarioError
 
 __all__ = ["PlannerContext", "Grid", "TableSettings", "Options", "Plan", "Resolved", "build_context",
-           "check_hold", "read_only", "plain"]
+           "check_hold", "hold_aware_of", "origin_of", "read_only", "plain"]
+
+
+def origin_of(name, path):
+    """The scenario file, and its variant when ``name`` is ``scenario:variant``, for messages."""
+    variant = str(name).partition(":")[2]
+    return f"{path}" + (f" (variant '{variant}')" if variant else "")
+
+
+def hold_aware_of(planner_settings, declared):
+    """Whether a planner's table is hold-aware: its ``hold_aware`` key (its declared default when
+    not set), and true for a planner that declares no such key."""
+    if not (isinstance(declared, dict) and "hold_aware" in declared):
+        return True
+    value = planner_settings.get("hold_aware", declared["hold_aware"].default)
+    return True if value is None else bool(value)
 
 
 def plain(value):
@@ -173,8 +188,7 @@ class PlannerContext:
     @property
     def origin(self):
         """The file (and variant) for messages."""
-        variant = self.name.partition(":")[2]
-        return f"{self.path}" + (f" (variant '{variant}')" if variant else "")
+        return origin_of(self.name, self.path)
 
     def component_settings(self, name):
         """``[components.<name>]`` (read-only); a PlannerError when there is none."""
@@ -270,21 +284,18 @@ def check_hold(settings, hold_columns, hold_aware, origin):
 def build_context(scenario, fmu_dir, planner):
     """The :class:`PlannerContext` of ``scenario`` for the planner function ``planner``.
 
-    The [planner] keys must have been checked against ``planner.options`` already (the runner's
-    ``check_planner_keys``); here the defaults are filled in, the grid and tables derived, and the
-    hold-aware columns checked against the tables' interpolation (:func:`check_hold`).
+    The [planner] keys must have been checked against ``planner.options`` already, the hold-aware
+    columns against the tables' interpolation included (the runner's ``check_planner_keys``, with
+    :func:`check_hold`); here the defaults are filled in and the grid and tables derived.
     """
     settings = read_only(scenario.settings)
-    variant = scenario.name.partition(":")[2]
-    origin = f"{scenario.path}" + (f" (variant '{variant}')" if variant else "")
+    origin = origin_of(scenario.name, scenario.path)
     declared = getattr(planner, "options", None)
-    options = _options(scenario.settings.get("planner", {}), declared, origin)
+    planner_settings = scenario.settings.get("planner", {})
+    options = _options(planner_settings, declared, origin)
     grid = _grid(settings, options, origin)
-    has_hold_option = isinstance(declared, dict) and "hold_aware" in declared
-    hold_aware = bool(options["hold_aware"]) if has_hold_option else True
-    check_hold(settings, getattr(planner, "hold_columns", ()), hold_aware, origin)
     tables = {name: TableSettings(name, t.get("interpolation", "linear"),
                                   grid.hold if t.get("interpolation", "linear") == "hold" else 0.0)
               for name, t in settings.get("tables", {}).items() if t.get("planner")}
     return PlannerContext(scenario.name, Path(scenario.path), settings, options, grid,
-                          MappingProxyType(tables), hold_aware, Path(fmu_dir))
+                          MappingProxyType(tables), hold_aware_of(planner_settings, declared), Path(fmu_dir))

@@ -37,7 +37,7 @@ def _standard_functions():
 @pytest.fixture(scope="module")
 def win64_fmu(tmp_path_factory):
     if shutil.which(MINGW) is None:
-        pytest.skip(f"{MINGW} is not installed")
+        pytest.skip(f"{MINGW} (Debian gcc-mingw-w64-x86-64) is not installed: no win64 build; .ci/run installs it")
     out = tmp_path_factory.mktemp("win64")
     (path,) = build(["FlexArms.ElasticJoint.OneLink"], out_dir=out, platforms=("linux64", "win64"))
     folder = out / "unzipped"
